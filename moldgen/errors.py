@@ -1,0 +1,45 @@
+"""One exception base for the library; the CLI translates it once (moldgen.cli).
+
+Every message names what was wrong, the value, and what would be accepted, so a user can fix the
+input without reading a traceback.
+"""
+
+from __future__ import annotations
+
+
+class MoldgenError(Exception):
+    """Base of every error moldgen raises on purpose."""
+
+
+class SpecError(MoldgenError, ValueError):
+    """An invalid design parameter: names the parameter, the value and the allowed range."""
+
+    def __init__(self, param: str, value: object, allowed: str, hint: str = ""):
+        self.param = param
+        self.value = value
+        self.allowed = allowed
+        self.hint = hint
+        msg = f"{param} = {value!r} is invalid: allowed {allowed}"
+        if hint:
+            msg += f"; {hint}"
+        super().__init__(msg)
+
+
+class ProfileError(MoldgenError, ValueError):
+    """A strain profile (name or CSV table) that cannot be used."""
+
+
+class GeometryError(MoldgenError):
+    """A CSG step or a part check failed: names the part and the check."""
+
+    def __init__(self, part: str, check: str, detail: str = ""):
+        self.part = part
+        self.check = check
+        msg = f"part '{part}' failed check '{check}'"
+        if detail:
+            msg += f": {detail}"
+        super().__init__(msg)
+
+
+class SlicerError(MoldgenError):
+    """The slicer could not be run or its output does not prove the part printable."""

@@ -1,0 +1,212 @@
+"""The one frozen, validated design spec.
+
+A catalogue is a list of specs; variants are made with :func:`dataclasses.replace` (which re-runs
+validation). Lengths are mm, angles degrees, moduli kPa. ``rin`` is the *ratio* R_in/R, as in the
+paper's "R_in/R = 0.5"; :attr:`DesignSpec.R_in` is the radius in mm.
+
+Interpretation of the paper's layers (documented in README): ``h_s`` is the channelled *top*
+pneumatic layer (9 mm in the paper, holding the h_c = 5 mm channel); ``h_f`` is the solid *bottom*
+strain-limiting layer (1 mm; 3 mm for the adhesion actuator), the thin "film" of the model.
+
+This module imports nothing heavy: ``moldgen predict`` and ``--help`` load it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping
+
+from moldgen import constants as C
+from moldgen.errors import SpecError
+
+PROFILE_NAMES = ("calibrated", "uniform", "paper-s1", "paper-s3")
+MODEL_NAMES = ("composite", "thin")
+
+
+@dataclass(frozen=True)
+class Range:
+    """Allowed closed/open interval of one numeric parameter."""
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+
+    def contains(self, x: float) -> bool:
+        if not math.isfinite(x):
+            return False
+        lo_ok = x > self.lo if self.lo_open else x >= self.lo
+        hi_ok = x < self.hi if self.hi_open else x <= self.hi
+        return lo_ok and hi_ok
+
+    def __str__(self) -> str:
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{left}{self.lo:g}, {self.hi:g}{right}{unit}"
+
+
+def _num(default: float, rng: Range, doc: str, cli: str | None = None) -> Any:
+    return field(default=default, metadata={"range": rng, "doc": doc, "cli": cli})
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """A doming actuator design plus the fabrication details a maker needs.
+
+    Model parameters
+    ----------------
+    R: outer radius, mm.  rin: cut-out ratio R_in/R (0 = disk).  h_s: top channelled layer, mm.
+    h_f: bottom strain-limiting layer, mm.  h_c: channel height at mid-span, mm.  theta: channel
+    tilt, degrees (<0 taller toward the rim, >0 taller toward the centre).  E_f, E_s: moduli of
+    the strain-limiting and the channelled layer, kPa.  nu: Poisson's ratio (both layers).
+    strain: peak actuation misfit strain of the calibrated profile (0.2 ~ the paper's 4 mL).
+    profile: calibrated | uniform | paper-s1 | paper-s3 | path to a CSV (r_over_R,strain).
+    model: which model ``phi_deg`` reports: composite (default) or thin (the paper's).
+    """
+
+    # --- model ---
+    R: float = _num(38.0, Range(1.0, 1000.0, unit="mm"), "outer radius, mm", "--R")
+    rin: float = _num(0.0, Range(0.0, 1.0, hi_open=True), "cut-out ratio R_in/R", "--rin")
+    h_s: float = _num(9.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+                      "top (channelled) layer thickness, mm", "--hs")
+    h_f: float = _num(1.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+                      "bottom (strain-limiting) layer thickness, mm", "--hf")
+    h_c: float = _num(5.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+                      "channel height at mid-span, mm", "--hc")
+    theta: float = _num(0.0, Range(-45.0, 45.0, lo_open=True, hi_open=True, unit="deg"),
+                        "channel tilt angle, degrees", "--theta")
+    E_f: float = _num(C.ECOFLEX_0050_E_KPA, Range(0.0, 1e9, lo_open=True, unit="kPa"),
+                      "modulus of the strain-limiting layer, kPa", "--Ef")
+    E_s: float = _num(C.ECOFLEX_0050_E_KPA, Range(0.0, 1e9, lo_open=True, unit="kPa"),
+                      "modulus of the channelled layer, kPa", "--Es")
+    nu: float = _num(C.ECOFLEX_0050_NU, Range(0.0, 0.5, unit=""), "Poisson's ratio", "--nu")
+    strain: float = _num(0.2, Range(0.0, 1.0, lo_open=True), "peak actuation strain", "--strain")
+    profile: str = "calibrated"
+    model: str = "composite"
+
+    # --- fabrication (mm unless noted) ---
+    channel_width: float = _num(3.0, Range(C.MIN_CHANNEL_MM, 30.0, unit="mm"),
+                                "spiral channel width, mm", "--channel-width")
+    channel_wall: float = _num(2.0, Range(C.MIN_SILICONE_WALL_MM, 30.0, unit="mm"),
+                               "silicone wall between spiral turns, mm", "--channel-wall")
+    margin_in: float = _num(3.0, Range(C.MIN_SILICONE_MARGIN_MM, 100.0, unit="mm"),
+                            "silicone margin inside the spiral (to centre or cut-out), mm",
+                            "--margin-in")
+    margin_out: float = _num(3.0, Range(C.MIN_SILICONE_MARGIN_MM, 100.0, unit="mm"),
+                             "silicone margin outside the spiral (to the rim), mm",
+                             "--margin-out")
+    tube_od: float = _num(4.0, Range(1.0, 20.0, unit="mm"), "inlet tube outer diameter, mm",
+                          "--tube-od")
+    mould_wall: float = _num(2.4, Range(C.MIN_MOULD_WALL_MM, 20.0, unit="mm"),
+                             "mould side wall, mm", "--mould-wall")
+    mould_floor: float = _num(2.0, Range(C.MIN_MOULD_WALL_MM, 20.0, unit="mm"),
+                              "mould floor, mm", "--mould-floor")
+    draft: float = _num(0.0, Range(0.0, 10.0, unit="deg"), "rib draft angle, degrees", "--draft")
+    bond_margin: float = _num(0.0, Range(0.0, 20.0, unit="mm"),
+                              "extra radius of the bottom layer for bonding, mm", "--bond-margin")
+    clearance: float = _num(0.3, Range(0.0, 2.0, unit="mm"), "assistor clip clearance, mm",
+                            "--clearance")
+    n_assistors: int = _num(-1, Range(-1, 12), "gripper assistors (-1 = 3 for annulus, else 0)",
+                            "--assistors")
+    finger_length: float = _num(40.0, Range(5.0, 150.0, unit="mm"),
+                                "assistor finger length L, mm", "--finger-length")
+    n_fins: int = _num(0, Range(0, 24), "swimmer fins (0 = none)", "--fins")
+    tolerance: float = _num(C.DEFAULT_CHORD_TOL_MM,
+                            Range(*C.CHORD_TOL_RANGE_MM, unit="mm"),
+                            "chord tolerance of the tessellation, mm", "--tolerance")
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            rng = f.metadata.get("range")
+            if rng is None:
+                continue
+            value = getattr(self, f.name)
+            label = f.metadata.get("cli") or f.name
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SpecError(label, value, f"a number in {rng}")
+            if f.type in ("int", int):
+                if float(value) != int(value):
+                    raise SpecError(label, value, f"a whole number in {rng}")
+                object.__setattr__(self, f.name, int(value))
+            else:
+                object.__setattr__(self, f.name, float(value))
+            if not rng.contains(float(value)):
+                raise SpecError(label, value, str(rng))
+        if self.h_c >= self.h_s:
+            raise SpecError("--hc", self.h_c, f"< h_s = {self.h_s:g} mm (the channel sits inside "
+                            "the top layer)", "lower --hc or raise --hs")
+        if self.model not in MODEL_NAMES:
+            raise SpecError("--model", self.model, " or ".join(MODEL_NAMES))
+        if self.profile not in PROFILE_NAMES and not self.profile.lower().endswith(".csv"):
+            raise SpecError("--profile", self.profile,
+                            ", ".join(PROFILE_NAMES) + " or a path to a .csv file")
+        if self.n_assistors == -1:
+            object.__setattr__(self, "n_assistors", 3 if self.rin > 0 else 0)
+        if not self.name:
+            object.__setattr__(self, "name", default_name(self))
+
+    # --- derived values ---
+    @property
+    def R_in(self) -> float:
+        """Cut-out radius, mm."""
+        return self.rin * self.R
+
+    @property
+    def is_annulus(self) -> bool:
+        return self.rin > 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Resolved inputs, JSON-ready; includes the derived ``R_in`` in mm."""
+        d = dataclasses.asdict(self)
+        d["R_in"] = self.R_in
+        return d
+
+    def digest(self, version: str) -> str:
+        """Stable id of the resolved spec and the tool version (catalogue, up-to-date checks)."""
+        d = dataclasses.asdict(self)
+        d.pop("name")
+        blob = json.dumps({"spec": d, "version": version}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def default_name(spec: DesignSpec) -> str:
+    """A readable, filesystem-safe name from the main parameters."""
+    def g(x: float) -> str:
+        return f"{x:g}".replace("-", "m").replace(".", "p")
+    return f"R{g(spec.R)}_rin{g(spec.rin)}_th{g(spec.theta)}_hs{g(spec.h_s)}_hf{g(spec.h_f)}"
+
+
+FIELD_NAMES = tuple(f.name for f in fields(DesignSpec))
+
+
+def spec_from_mapping(data: Mapping[str, Any], base: DesignSpec | None = None) -> DesignSpec:
+    """Build a spec from a mapping (TOML table, CLI options); unknown keys are an error."""
+    unknown = sorted(set(data) - set(FIELD_NAMES))
+    if unknown:
+        raise SpecError(unknown[0], data[unknown[0]], "one of " + ", ".join(FIELD_NAMES))
+    base = base or DesignSpec()
+    values = {k: v for k, v in data.items() if v is not None}
+    if "name" not in values:
+        values["name"] = ""  # re-derive from the new values
+    return dataclasses.replace(base, **values)
+
+
+def load_toml(path: str) -> dict[str, Any]:
+    """Read a design TOML file ([design] table or top-level keys)."""
+    import tomllib
+
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise SpecError("--config", path, "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError("--config", path, "valid TOML", str(exc)) from None
+    return dict(data.get("design", data))
