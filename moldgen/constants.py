@@ -55,3 +55,156 @@ VOLUME_RTOL = 2e-3
 DEGENERATE_AREA_MM2 = 1e-9
 #: Calibrated theta range of the paper's strain fits (Fig S1, S3), degrees.
 CALIBRATED_THETA_RANGE_DEG = (-1.5, 3.0)
+
+# --- Slicer (CuraEngine, issue 4) ---------------------------------------------------------------
+#: Filament diameter of the Ultimaker 2+ (its spec; ``material_diameter`` = 2.85 in Ultimaker's
+#: ultimaker2_plus_extruder_0.def.json), mm. Converts CuraEngine's filament volume to a length.
+UM2P_FILAMENT_DIAMETER_MM = 2.85
+#: PLA density, g/cm^3 (Ultimaker PLA technical data sheet: 1.24 g/cm^3; generic PLA 1.24-1.25).
+PLA_DENSITY_G_CM3 = 1.24
+#: Default installation of CuraEngine's printer definitions (.ci/setup.d/cura.sh writes it);
+#: ``$MOLDGEN_CURA_DEFINITIONS`` (the folder of the *.def.json files) overrides it.
+CURA_HOME = "/opt/moldgen-cura"
+#: Wall-clock limit of one CuraEngine run, s. A mould-sized part slices in a few seconds on
+#: 2 cores; ten minutes means the engine hung, not that the part is big.
+SLICE_TIMEOUT_S = 600.0
+#: G-code coordinates are printed to 3 decimals (CuraEngine); a move this far outside the build
+#: volume is still round-off, not a part that does not fit.
+GCODE_VOLUME_EPS_MM = 1e-3
+
+# --- Casting sheet (issue 4) -------------------------------------------------------------------
+#: Extra silicone mixed per layer: 2-5 g of mix stays on the cup wall and the stir stick, which for
+#: the 5-60 g batches of these actuators is 5-20 %; 20 % also covers filling to a slight meniscus.
+CASTING_WASTE_FACTOR = 1.20
+#: Smallest batch worth mixing, g (A + B): a 0.1 g kitchen/lab scale weighs 5 g of each part to
+#: +-2 %, and below that the film left in the cup is most of the batch.
+CASTING_MIN_BATCH_G = 10.0
+#: Thickness of the fresh Ecoflex film brushed on to bond the layers (the paper glues the layers
+#: "with Ecoflex 00-50"): thin enough not to change h_f, thick enough to wet the whole face, mm.
+BOND_FILM_MM = 0.3
+#: Smooth-On's instructions: mix A and B for 3 minutes, scraping sides and bottom.
+ECOFLEX_MIX_MIN = 3.0
+#: Vacuum degassing at ~29 inHg until the mix rises, breaks and falls (Smooth-On: a few minutes).
+ECOFLEX_DEGAS_MIN = 3.0
+#: A thin, steady stream into one low point of the mould, so the mix runs into the ribs ahead of
+#: trapped air: about 10 cm^3 per minute by hand (estimate).
+POUR_RATE_CM3_MIN = 10.0
+#: Room-temperature cure of Ecoflex 00-50 at 23 C (Smooth-On technical bulletin: 3 h); 4 h is
+#: the margin we tell users (and the figure for the softer Ecoflex grades), cooler rooms take longer.
+ECOFLEX_0050_RT_CURE_H = 3.0
+ECOFLEX_RT_CURE_ADVISED_H = 4.0
+#: Heat-deflection temperatures of FDM mould materials at 0.45 MPa, C, as (low, high) of typical
+#: filament data sheets (Ultimaker, Prusament, generic). APPROXIMATE: they vary by brand, and a
+#: printed part (layer lines, 20 % infill) softens earlier than a moulded test bar.
+HDT_C = {
+    "PLA": (55.0, 60.0),
+    "PETG": (68.0, 75.0),
+    "ABS": (85.0, 100.0),
+    "ASA": (90.0, 100.0),
+}
+
+# --- Catalogue (issue 5) -----------------------------------------------------------------------
+#: A range ``start:stop:step`` includes ``stop`` when it lies within this many steps of a grid
+#: point: float steps such as 0.1 accumulate ~1e-16 relative error per step, far below 1e-9,
+#: while a user's stop that is genuinely off-grid (3.1 for step 0.75) is far above it.
+GRID_RANGE_REL_TOL = 1e-9
+#: Values per grid axis: a guard against a mistyped step (0:38:0.0001) expanding to millions of
+#: CSG builds; 1000 x a few seconds per design is already days of work.
+GRID_MAX_VALUES = 1000
+
+# --- One-plate layout (issue 4) ----------------------------------------------------------------
+#: Cura's default build-plate adhesion for the Ultimaker 2+ is a brim of 8 mm (fdmprinter
+#: ``brim_width``); every part needs that much free glass around it.
+PLATE_BRIM_MM = 8.0
+#: Gap between two parts' footprints on one plate: two brims plus 1 mm, so neighbouring brims
+#: never touch (parts come off the glass separately) and the nozzle can travel between them.
+PLATE_SPACING_MM = 2 * PLATE_BRIM_MM + 1.0
+#: The Ultimaker 2+ glass clips reach 9 mm in from the front and back edges (the definition's
+#: machine_disallowed_areas run from y = +-102.5 to +-112.5 mm about the 111.5 mm centre).
+UM2P_CLIP_DEPTH_MM = 9.0
+#: Free border from the left/right and front/back bed edges to a part's footprint: the brim
+#: plus 1 mm, and at front/back also the clips.
+PLATE_EDGE_X_MM = PLATE_BRIM_MM + 1.0
+PLATE_EDGE_Y_MM = UM2P_CLIP_DEPTH_MM + PLATE_BRIM_MM + 1.0
+
+# --- Moulds and cast features (mould pipeline) ------------------------------------------------
+#: Ribs and cores start this far *inside* the mould floor, and cutting solids overshoot the faces
+#: they open by this much, so no two solids in a union/difference share a coplanar face (exactly
+#: coplanar faces are where CSG leaves slivers). Less than the thinnest floor (1.2 mm).
+CSG_OVERLAP_MM = 0.5
+#: The tube port is this much smaller than the tube OD (square section, width = height): Ecoflex
+#: 00-50 stretches ~10x, so 0.3 mm of interference grips and seals a silicone tube by hand fit
+#: before it is glued, while still letting a 4 mm tube go in without tearing the 1.5 mm roof.
+TUBE_PORT_INTERFERENCE_MM = 0.3
+#: Radius of the bend that turns the channel from the spiral's outer end to the radial port, in
+#: units of the wider of channel and port: 0.75 keeps the inner edge of the bend at a quarter
+#: width from the bend centre, so the channel offsets never fold.
+INLET_BEND_RADIUS_FACTOR = 0.75
+#: The inlet rib reaches this fraction of the mould wall into it, so the cast has an opening at
+#: the rim (the tube port) and the rib fuses with the wall, without breaking through it.
+INLET_WALL_PENETRATION = 0.5
+#: Clearance the inlet bend must keep from the rim, so the rim crosses the straight port (a
+#: clean square opening for the tube), not the bend.
+INLET_RIM_CLEARANCE_MM = 0.2
+#: Vertices closer than this are merged (manifold ``simplify``) before export: 1e-4 mm is 600x
+#: below the finest layer and ~7x the float32 spacing at 200 mm (1.5e-5 mm), so two distinct
+#: vertices can no longer round to the same float32 point in the STL (which turns triangles
+#: into zero-area slivers and breaks watertightness when a slicer re-reads the file).
+MESH_SNAP_MM = 1e-4
+#: Gap between objects laid out on the 3MF build plate, mm.
+PLATE_GAP_MM = 5.0
+
+# --- Gripper assistor (printed in PLA) ----------------------------------------------------------
+#: Jaw and back thickness of the rim clip: six 0.4 mm lines, stiff in PLA.
+ASSISTOR_JAW_MM = 2.4
+#: How far the clip jaws reach over the actuator rim. Stays inside the 3 mm default margin_out,
+#: so it grips solid silicone, not the channel.
+ASSISTOR_GRIP_MM = 3.0
+#: Thickness of the finger in the radial direction (stiff enough in PLA for a 40 mm finger).
+ASSISTOR_FINGER_MM = 3.0
+#: Length of the inward hook at the finger tip (catches the object).
+ASSISTOR_HOOK_MM = 4.0
+#: Width of the assistor (its extrusion, i.e. print height), mm.
+ASSISTOR_WIDTH_MM = 10.0
+
+# --- Swimmer fins (plastic film, or a thin print) ----------------------------------------------
+#: Printed fin thickness: two 0.25 mm layers bend like the paper's stiff plastic film.
+FIN_THICKNESS_MM = 0.5
+#: Fin blade length as a fraction of R, and tab glued under the actuator rim, mm.
+FIN_LENGTH_OVER_R = 0.5
+FIN_TAB_MM = 6.0
+#: Fin blade width as a fraction of the rim arc per fin (leaves gaps between neighbours).
+FIN_WIDTH_FILL = 0.7
+
+# --- Doming model (moldgen.profiles, moldgen.model) --------------------------------------------
+#: A paper-fit profile (paper-s1/paper-s3) is selected when |theta - theta_fit| <= this, deg: the
+#: fits are printed for theta = -1.5, 0, 1.5, 3 exactly; 1e-9 only absorbs float parsing.
+PROFILE_THETA_MATCH_TOL_DEG = 1e-9
+#: A CSV profile "covers" the layer [R_in/R, 1] if its first/last r_over_R is within this of the
+#: layer edges (a table written with 10 significant digits still counts); the gap is bridged by
+#: holding the end value, which changes phi by < 1e-9 relative.
+PROFILE_COVER_TOL = 1e-9
+#: Local segment integrals switch from their closed form to a Taylor series below this
+#: tau = (segment length)/(segment end radius): the closed form loses ~1/tau^2 digits to
+#: cancellation (< 1e-13 relative at tau = 0.125) and the series (22 terms) is below 1e-19
+#: relative for tau <= 0.125.
+MODEL_SERIES_TAU = 0.125
+#: Linear small-deflection plate theory takes rotation = slope; a warning is attached when the rim
+#: slope of the reported model exceeds this (rad, ~20 deg: tan and the angle differ by 4 %).
+SMALL_SLOPE_WARN_RAD = 0.35
+#: Points of the reported u_z(r) profile (Prediction.r_mm) from R_in to R.
+PROFILE_POINTS = 101
+#: How long ``--scheduler`` waits to reach the Dask scheduler, s: long enough for a scheduler on
+#: another host that is still starting, short enough that a typo'd address fails promptly.
+DASK_CONNECT_TIMEOUT_S = 20.0
+
+# --- moldgen check (issue 4) -------------------------------------------------------------------
+#: Surface samples of the thin-wall estimate: ~0.5 mm spacing on a mould-sized part
+#: (~50,000 mm^2), a couple of seconds; larger parts are sampled more coarsely.
+THICKNESS_MAX_SAMPLES = 200_000
+#: A thin patch smaller than this (mm^2) is sampling noise at edges, not a wall worth a warning
+#: (about 2 x 2 nozzle widths... 4 mm^2 is 1 x 4 mm of a wall).
+THIN_AREA_MIN_MM2 = 4.0
+#: Centre-line samples per spiral turn in the SVG top view (moldgen.preview): a 3.75 deg chord on
+#: a 38 mm radius deviates 0.02 mm from the arc, far below one pixel (~0.5 mm) of a thumbnail.
+PREVIEW_SAMPLES_PER_TURN = 96

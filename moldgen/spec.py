@@ -195,6 +195,8 @@ def spec_from_mapping(data: Mapping[str, Any], base: DesignSpec | None = None) -
     values = {k: v for k, v in data.items() if v is not None}
     if "name" not in values:
         values["name"] = ""  # re-derive from the new values
+    if "n_assistors" not in values and base.n_assistors == (3 if base.rin > 0 else 0):
+        values["n_assistors"] = -1  # re-resolve the auto default (3 for an annulus) for new rin
     return dataclasses.replace(base, **values)
 
 

@@ -1,0 +1,213 @@
+"""The casting sheet of a design: how much Ecoflex 00-50 to mix, in which batches, and how to cure.
+
+Pure: :func:`casting_sheet` takes the spec and the silicone volumes of the cast layers (from the
+build report; mm^3) and returns the Markdown text and a JSON-ready dict. Nothing is written here
+(moldgen.export writes files).
+
+The process is the paper's (Tang & Yin, Experimental Section): both layers are cast in printed
+moulds and cured at 70 C for 2 h, then glued with a thin layer of Ecoflex 00-50 and cured at 70 C
+for 1 h more. 70 C is above the heat-deflection temperature of PLA, which the Ultimaker 2+ moulds
+are normally printed in, so the sheet says so and gives the alternatives.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from moldgen import constants as C
+from moldgen.errors import MoldgenError
+
+#: layer key -> label, in casting order. "top" and "bottom" come from the build; "bond" is the
+#: film brushed on to glue them (computed here from the spec when not given).
+LAYERS = {
+    "top": "Top (channelled) layer",
+    "bottom": "Bottom (strain-limiting) layer",
+    "bond": "Bond film (glues the layers)",
+}
+
+
+def bond_area_mm2(spec: Any) -> float:
+    """Area of the face the bond film covers: the bottom layer's, mm^2."""
+    r_out = spec.R + getattr(spec, "bond_margin", 0.0)
+    return math.pi * (r_out ** 2 - spec.R_in ** 2)
+
+
+def _layer(key: str, volume_mm3: float) -> dict[str, Any]:
+    net_g = volume_mm3 / 1000.0 * C.ECOFLEX_0050_DENSITY_G_CM3
+    mix_g = max(net_g * C.CASTING_WASTE_FACTOR, C.CASTING_MIN_BATCH_G)
+    mix_g = math.ceil(mix_g * 2.0) / 2.0  # to 0.5 g: A and B then weigh to 0.25 g
+    return {
+        "layer": key,
+        "label": LAYERS.get(key, key),
+        "volume_mm3": round(volume_mm3, 1),
+        "volume_cm3": round(volume_mm3 / 1000.0, 2),
+        "silicone_g": round(net_g, 2),
+        "mix_g": mix_g,
+        "part_a_g": mix_g / 2.0,
+        "part_b_g": mix_g / 2.0,
+        "min_batch_applied": net_g * C.CASTING_WASTE_FACTOR < C.CASTING_MIN_BATCH_G,
+    }
+
+
+def _working_min(volume_cm3: float, degas: bool = True) -> float:
+    return (C.ECOFLEX_MIX_MIN + (C.ECOFLEX_DEGAS_MIN if degas else 0.0)
+            + volume_cm3 * C.CASTING_WASTE_FACTOR / C.POUR_RATE_CM3_MIN)
+
+
+def _fmt_range(lo_hi: tuple[float, float]) -> str:
+    lo, hi = lo_hi
+    return f"~{lo:g}-{hi:g} C"
+
+
+def casting_sheet(spec: Any, volumes: Mapping[str, float], *,
+                  name: str | None = None) -> tuple[str, dict[str, Any]]:
+    """Markdown text and dict of the casting sheet.
+
+    ``volumes``: silicone volume per cast layer, mm^3, with keys ``top`` and ``bottom`` (the
+    cavities of the two moulds); ``bond`` optional (default: bottom-layer area x
+    :data:`~moldgen.constants.BOND_FILM_MM`).
+    """
+    missing = [k for k in ("top", "bottom") if k not in volumes]
+    if missing:
+        raise MoldgenError(f"casting sheet: no silicone volume for layer(s) {', '.join(missing)} "
+                           "(expected mm^3 for 'top' and 'bottom')")
+    vols = {k: float(v) for k, v in volumes.items()}
+    for k, v in vols.items():
+        if not math.isfinite(v) or v <= 0:
+            raise MoldgenError(f"casting sheet: silicone volume of layer '{k}' = {v!r} mm^3 "
+                               "is invalid: allowed a positive number")
+    vols.setdefault("bond", bond_area_mm2(spec) * C.BOND_FILM_MM)
+    title = name or getattr(spec, "name", "") or "design"
+    layers = [_layer(k, vols[k]) for k in LAYERS if k in vols]
+    layers += [_layer(k, v) for k, v in vols.items() if k not in LAYERS]
+    by_key = {L["layer"]: L for L in layers}
+    pot = C.ECOFLEX_0050_POT_LIFE_MIN
+    warnings: list[str] = []
+
+    # --- pour plan: both layers from one batch if it fits the pot life, else one batch each ---
+    cast = [by_key["top"], by_key["bottom"]]
+    cast_cm3 = sum(L["volume_cm3"] for L in cast)
+    together = _working_min(cast_cm3)
+    if together <= pot:
+        batches = [{"batch": 1, "layers": ["top", "bottom"],
+                    "mix_g": max(sum(L["silicone_g"] for L in cast) * C.CASTING_WASTE_FACTOR,
+                                 C.CASTING_MIN_BATCH_G)}]
+    else:
+        batches = [{"batch": i + 1, "layers": [L["layer"]], "mix_g": L["mix_g"]}
+                   for i, L in enumerate(cast)]
+        warnings.append(
+            f"The top and bottom layers together ({cast_cm3:.1f} cm^3) take ~{together:.0f} min "
+            f"to mix, degas and pour, more than the {pot:g} min pot life: mix one batch per "
+            "layer as planned below.")
+    batches.append({"batch": len(batches) + 1, "layers": ["bond"],
+                    "mix_g": by_key["bond"]["mix_g"], "after": "the layers have cured"})
+    for b in batches:
+        b["mix_g"] = math.ceil(b["mix_g"] * 2.0) / 2.0
+        b["part_a_g"] = b["part_b_g"] = b["mix_g"] / 2.0
+        vol = sum(by_key[k]["volume_cm3"] for k in b["layers"])
+        b["working_min"] = round(_working_min(vol), 1)
+        b["fits_pot_life"] = b["working_min"] <= pot
+        if not b["fits_pot_life"]:
+            warnings.append(
+                f"Batch {b['batch']} ({', '.join(b['layers'])}, {vol:.1f} cm^3) needs "
+                f"~{b['working_min']:.0f} min to mix, degas and pour, more than the {pot:g} min "
+                "pot life: pour faster into several points, work in a cooler room, or degas in "
+                "the mould instead of the cup.")
+
+    lo_pla = C.HDT_C["PLA"]
+    heat_warning = (
+        f"70 C (the paper's cure and bond) is ABOVE the heat-deflection temperature of PLA "
+        f"({_fmt_range(lo_pla)}): PLA moulds soften, warp and may bond to the silicone in the "
+        "oven. Either cure at room temperature (Ecoflex 00-50: "
+        f"{C.ECOFLEX_0050_RT_CURE_H:g} h at 23 C per Smooth-On; allow "
+        f"{C.ECOFLEX_RT_CURE_ADVISED_H:g} h, longer in a cool room) in PLA moulds, or print the "
+        "moulds in a material that stands the heat: ABS "
+        f"({_fmt_range(C.HDT_C['ABS'])}) or ASA ({_fmt_range(C.HDT_C['ASA'])}); PETG "
+        f"({_fmt_range(C.HDT_C['PETG'])}) is marginal at 70 C. These HDTs are approximate "
+        "(0.45 MPa, vary by brand; printed parts soften earlier).")
+    warnings.insert(0, heat_warning)
+
+    cure = {"paper_c": C.PAPER_CURE_C, "paper_h": C.PAPER_CURE_H,
+            "room_temperature_h": C.ECOFLEX_0050_RT_CURE_H,
+            "room_temperature_advised_h": C.ECOFLEX_RT_CURE_ADVISED_H}
+    bond = {"paper_c": C.PAPER_BOND_C, "paper_h": C.PAPER_BOND_H,
+            "film_mm": C.BOND_FILM_MM, "room_temperature_advised_h": C.ECOFLEX_RT_CURE_ADVISED_H}
+    tube_od = getattr(spec, "tube_od", 4.0)
+    steps = [
+        "Print both moulds (and any assistors/fins). Clean the cavities; a release agent "
+        "(e.g. Ease Release 200) helps demoulding.",
+        f"Weigh Part A and Part B 1:1 BY WEIGHT into a clean cup (amounts per batch below); "
+        f"stir {C.ECOFLEX_MIX_MIN:g} min, scraping the sides and bottom.",
+        f"Degas: vacuum ~29 inHg for ~{C.ECOFLEX_DEGAS_MIN:g} min until the mix rises, breaks "
+        "and falls (without a vacuum chamber, pour from high in a thin stream and tap the "
+        "mould).",
+        f"Pour in a thin stream into one low point of each mould (~{C.POUR_RATE_CM3_MIN:g} "
+        "cm^3/min) so the silicone fills the spiral ribs ahead of the air; fill to the rim "
+        "and scrape level.",
+        f"Cure: the paper cures at {C.PAPER_CURE_C:g} C for {C.PAPER_CURE_H:g} h. In PLA "
+        f"moulds cure at room temperature instead ({C.ECOFLEX_RT_CURE_ADVISED_H:g} h; see "
+        "warning). Demould when tack-free.",
+        f"Bond: mix a fresh small batch, brush a thin (~{C.BOND_FILM_MM:g} mm) even film on "
+        "the bottom layer, lay the top layer on it channel-side down, press lightly from the "
+        "centre out so no bubbles stay, keep the channel free of silicone. Cure: the paper "
+        f"uses {C.PAPER_BOND_C:g} C for {C.PAPER_BOND_H:g} h (room temperature: "
+        f"{C.ECOFLEX_RT_CURE_ADVISED_H:g} h).",
+        f"Inlet: push the {tube_od:g} mm OD tube through the inlet port into the end of the "
+        "channel (~5 mm deep, not blocking it); seal around it with a bead of fresh Ecoflex "
+        "(or a silicone adhesive such as Sil-Poxy) and let it cure before the first "
+        "inflation. Test at low pressure under water for leaks.",
+    ]
+
+    total_mix = sum(b["mix_g"] for b in batches)
+    data: dict[str, Any] = {
+        "design": title,
+        "material": "Ecoflex 00-50 (Smooth-On)",
+        "mix_ratio": "1A:1B by weight",
+        "density_g_cm3": C.ECOFLEX_0050_DENSITY_G_CM3,
+        "waste_factor": C.CASTING_WASTE_FACTOR,
+        "min_batch_g": C.CASTING_MIN_BATCH_G,
+        "pot_life_min": pot,
+        "layers": layers,
+        "total_silicone_g": round(sum(L["silicone_g"] for L in layers), 2),
+        "total_mix_g": total_mix,
+        "total_part_a_g": total_mix / 2.0,
+        "total_part_b_g": total_mix / 2.0,
+        "batches": batches,
+        "cure": cure,
+        "bond": bond,
+        "mould_hdt_c": {k: list(v) for k, v in C.HDT_C.items()},
+        "warnings": warnings,
+        "steps": steps,
+    }
+    return _markdown(data), data
+
+
+def _markdown(d: Mapping[str, Any]) -> str:
+    lines = [f"# Casting sheet: {d['design']}", "",
+             f"Material: **{d['material']}**, mixed **{d['mix_ratio']}**, density "
+             f"{d['density_g_cm3']:g} g/cm^3. Pot life **{d['pot_life_min']:g} min** at 23 C. "
+             f"Amounts include a waste factor of {d['waste_factor']:g} (cup and stick) and a "
+             f"{d['min_batch_g']:g} g minimum batch.", ""]
+    lines += ["> **Warning:** " + w for w in d["warnings"][:1]] + [""]
+    lines += ["## Silicone per layer", "",
+              "| Layer | Volume (cm^3) | Silicone (g) | Mix (g) | Part A (g) | Part B (g) |",
+              "|---|---:|---:|---:|---:|---:|"]
+    for L in d["layers"]:
+        lines.append(f"| {L['label']} | {L['volume_cm3']:.2f} | {L['silicone_g']:.1f} | "
+                     f"{L['mix_g']:.1f} | {L['part_a_g']:.2f} | {L['part_b_g']:.2f} |")
+    lines += ["", "## Pour plan", "",
+              "| Batch | Layers | Mix (g) | Part A (g) | Part B (g) | Mix+degas+pour (min) | "
+              "Within pot life |", "|---:|---|---:|---:|---:|---:|---|"]
+    for b in d["batches"]:
+        when = f" (after {b['after']})" if b.get("after") else ""
+        lines.append(f"| {b['batch']} | {', '.join(b['layers'])}{when} | {b['mix_g']:.1f} | "
+                     f"{b['part_a_g']:.2f} | {b['part_b_g']:.2f} | {b['working_min']:.0f} | "
+                     f"{'yes' if b['fits_pot_life'] else '**NO**'} |")
+    lines += ["", f"Total: {d['total_mix_g']:.1f} g mixed ({d['total_part_a_g']:.2f} g A + "
+              f"{d['total_part_b_g']:.2f} g B) for {d['total_silicone_g']:.1f} g of silicone.",
+              "", "## Steps", ""]
+    lines += [f"{i}. {s}" for i, s in enumerate(d["steps"], 1)]
+    if len(d["warnings"]) > 1:
+        lines += ["", "## Other warnings", ""] + [f"- {w}" for w in d["warnings"][1:]]
+    return "\n".join(lines) + "\n"

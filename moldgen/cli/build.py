@@ -1,0 +1,74 @@
+"""``moldgen build``: the moulds of one design, as slicer-ready files and a JSON report.
+
+Thin glue over :func:`moldgen.build.build_design`; the CAD kernel and trimesh are imported only
+inside the command, so ``moldgen --help`` and ``moldgen build --help`` stay fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from moldgen.cli.options import design_options, fabrication_options, spec_from_options
+
+
+@click.command("build")
+@design_options
+@fabrication_options
+@click.option("--parts", "parts", default=None, metavar="LIST",
+              help="Parts to build, comma-separated: top,bottom,assistor,fins "
+                   "[top,bottom; +assistor for an annulus; +fins with --fins].")
+@click.option("--format", "formats", default="stl,3mf", show_default=True, metavar="LIST",
+              help="Output formats, comma-separated: stl,3mf.")
+@click.option("--out", "out", type=click.Path(file_okay=False), default=None,
+              help="Output directory [out/<design-name>/].")
+@click.option("--force", is_flag=True, help="Rebuild even if the output is up to date.")
+def build(parts, formats, out, force, **kwargs) -> None:
+    """Build the moulds of one design and write slicer-ready files.
+
+    \b
+    moldgen build --theta -1.5 --rin 0.5      annulus gripper moulds + assistors under out/
+    moldgen build --template swimmer          the paper's swimmer (with fins)
+    moldgen build --template adhesion --parts top --format stl
+    """
+    from moldgen.build import build_design
+
+    spec = spec_from_options(kwargs)
+    out_dir = Path(out) if out else Path("out") / spec.name
+    report = build_design(spec, out_dir, parts=parts, formats=formats, force=force)
+    click.echo(summary(report, out_dir))
+
+
+def summary(report: dict, out_dir: Path) -> str:
+    """A few lines: files, predicted phi and cavity volume, silicone per layer."""
+    lines = []
+    if report.get("up_to_date"):
+        lines.append(f"{report['name']}: up to date in {out_dir}/ (use --force to rebuild)")
+    else:
+        lines.append(f"{report['name']}: built in {report.get('build_s', 0):.2f} s -> {out_dir}/")
+    for key, part in report.get("parts", {}).items():
+        count = f"  (print {part['count']})" if part.get("count", 1) > 1 else ""
+        lines.append(f"  {key:<13} {part['file']}  {part['triangles']:,} triangles{count}")
+        if part.get("svg"):
+            lines.append(f"  {'':<13} {part['svg']}  (cut outline)")
+    if report.get("3mf"):
+        lines.append(f"  {'3mf':<13} {report['3mf']['file']}  "
+                     f"({len(report['3mf']['objects'])} objects, mm)")
+    lines.append(f"  {'report':<13} report.json")
+    pred = report.get("prediction") or {}
+    if pred:
+        lines.append(f"predicted phi: {pred['phi_deg_composite']:.2f} deg (composite), "
+                     f"{pred['phi_deg_thin']:.2f} deg (thin film, the paper's); "
+                     f"dome height {pred['dome_height_mm']:.2f} mm, "
+                     f"cavity {pred['cavity_volume_ml']:.2f} mL")
+    ch = report.get("channel") or {}
+    if ch:
+        lines.append(f"channel: {ch['turns']:.2f} turns, {ch['volume_ml']:.2f} mL, height "
+                     f"{ch['height_start_mm']:.2f} -> {ch['height_end_mm']:.2f} mm (centre -> rim)")
+    sil = report.get("silicone") or {}
+    if sil:
+        lines.append(f"silicone ({sil['material']}): top {sil['top']['volume_ml']:.1f} mL / "
+                     f"{sil['top']['mass_g']:.1f} g, bottom {sil['bottom']['volume_ml']:.1f} mL / "
+                     f"{sil['bottom']['mass_g']:.1f} g")
+    return "\n".join(lines)

@@ -1,0 +1,153 @@
+"""``moldgen catalogue``: build a grid of designs in parallel, incrementally, with an index.
+
+Every design or fabrication option takes a grid: a value, a list ``a,b,c`` or an inclusive range
+``start:stop:step``. Precedence per field: defaults < ``--template`` < ``--config`` ``[design]``
+< ``--config`` ``[grid]`` < the command line.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import click
+
+from moldgen.cli.options import DESIGN_OPTIONS, FAB_OPTIONS, TEMPLATES, template_path
+
+_GRID_OPTIONS = [(opt, fld, help_) for opt, fld, _, help_ in DESIGN_OPTIONS + FAB_OPTIONS
+                 if fld != "name"]
+
+
+def _grid_options(fn):
+    for opt, fld, help_ in reversed(_GRID_OPTIONS):
+        fn = click.option(opt, fld, type=str, default=None, metavar="GRID",
+                          help=f"{help_} Grid: a,b,c or start:stop:step.")(fn)
+    return fn
+
+
+def _split(value: str | None) -> list[str] | None:
+    if value is None:
+        return None
+    return [s.strip() for s in value.split(",") if s.strip()]
+
+
+class _Progress:
+    """done/total with ETA on stderr: a redrawn bar on a terminal, one line per design else."""
+
+    def __init__(self, total: int, stream=None):
+        self.total = total
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.t0 = time.monotonic()
+        self.t_first = None
+        self.counts = {"built": 0, "skipped": 0, "failed": 0}
+
+    def _eta(self, done: int) -> str:
+        worked = self.counts["built"] + self.counts["failed"]
+        if done >= self.total:
+            return "0:00"
+        if not worked or self.t_first is None:
+            return "--:--"
+        rate = (time.monotonic() - self.t_first) / worked
+        s = int(round(rate * (self.total - done)))
+        return f"{s // 60}:{s % 60:02d}"
+
+    def __call__(self, row: dict, done: int, total: int) -> None:
+        status = row["status"]
+        self.counts[status] = self.counts.get(status, 0) + 1
+        if status != "skipped" and self.t_first is None:
+            self.t_first = self.t0  # work started with the run
+        eta = self._eta(done)
+        c = self.counts
+        if self.tty:
+            width = 28
+            fill = int(width * done / max(total, 1))
+            self.stream.write(f"\r  [{'#' * fill}{'-' * (width - fill)}] {done}/{total}  "
+                              f"built {c['built']} skipped {c['skipped']} failed {c['failed']}  "
+                              f"ETA {eta} ")
+            if done == total:
+                self.stream.write("\n")
+        else:
+            msg = f"[{done}/{total}] {row['id']} {status}"
+            if row.get("error"):
+                msg += f": {row['error']}"
+            self.stream.write(f"{msg}  (ETA {eta})\n")
+        self.stream.flush()
+
+
+@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--template", type=click.Choice(TEMPLATES), default=None,
+              help="Base design: one of the paper's designs.")
+@click.option("--config", type=click.Path(dir_okay=False), default=None,
+              help="Catalogue TOML: [design] base, [grid] axes, [catalogue] settings "
+                   "(see templates/catalogue-example.toml).")
+@_grid_options
+@click.option("--parts", default=None,
+              help="Parts to build, comma-separated (top_mould,bottom_mould,assistor,fins) "
+                   "[all the design has].")
+@click.option("--formats", default=None, help="Mesh formats, comma-separated [stl,3mf].")
+@click.option("--out", "out", type=click.Path(file_okay=False), default=None,
+              help="Catalogue root [out/catalogue].")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes [number of cores]; 1 builds in this process.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler address (tcp://host:8786): build on that cluster instead; "
+                   "the root must be on a filesystem its workers share.")
+@click.option("--force", is_flag=True, help="Rebuild designs that are up to date.")
+@click.option("--no-preview", is_flag=True, help="Skip the per-design SVG pictures.")
+@click.option("--builder", default=None, hidden=True, metavar="MODULE:FUNCTION",
+              help="Build function with build_design's signature (tests, plugins).")
+def catalogue(template, config, parts, formats, out, jobs, scheduler, force, no_preview,
+              builder, **axes):
+    """Build a grid of designs into OUT/<design-id>/ with index.csv, index.json, index.html.
+
+    \b
+    moldgen catalogue --theta -1.5:3:0.75 --rin 0,0.25,0.5 --R 28,38
+    moldgen catalogue --config templates/catalogue-example.toml --jobs 4
+
+    Up-to-date designs (same spec, tool version and files) are skipped; a design that fails is
+    recorded with its error and the others go on; the exit code is 1 if any design failed.
+    """
+    from moldgen import catalogue as cat
+    from moldgen.spec import load_toml
+
+    base: dict = {}
+    grid_axes: dict = {}
+    cfg = cat.load_config(config) if config else cat.CatalogueConfig()
+    if template:
+        base.update(load_toml(str(template_path(template))))
+    base.update(cfg.base)
+    for key, value in cfg.grid.items():
+        grid_axes[cat.field_name(key)] = value
+    for fld, value in axes.items():
+        if value is not None:
+            grid_axes[fld] = value
+    grid = cat.parse_grid(grid_axes)
+    designs = cat.expand(grid, base)
+    root = out or cfg.out or "out/catalogue"
+    parts_l = _split(parts) if parts is not None else cfg.parts
+    formats_l = _split(formats) if formats is not None else cfg.formats
+    jobs = jobs if jobs is not None else cfg.jobs
+    scheduler = scheduler or cfg.scheduler
+
+    n = len(designs)
+    where = f"Dask scheduler {scheduler}" if scheduler else f"jobs {jobs or os.cpu_count()}"
+    click.echo(f"catalogue: {n} design{'s' if n != 1 else ''} into {root} ({where})", err=True)
+    progress = _Progress(n)
+    result = cat.run_catalogue(designs, root, parts=parts_l, formats=formats_l, jobs=jobs,
+                               scheduler=scheduler, force=force, preview=not no_preview,
+                               grid=grid, progress=progress,
+                               builder=builder or cat.DEFAULT_BUILDER)
+    if result.removed_stale:
+        click.echo(f"removed {len(result.removed_stale)} stale temp entr"
+                   f"{'y' if len(result.removed_stale) == 1 else 'ies'} of an interrupted run",
+                   err=True)
+    for row in result.rows:
+        if row["status"] == cat.STATUS_FAILED:
+            click.echo(f"FAILED {row['id']} {row.get('name', '')}: {row.get('error')}", err=True)
+    click.echo(f"{n} designs: {result.built} built, {result.skipped} skipped (up to date), "
+               f"{result.failed} failed in {result.wall_s:.1f} s; index: "
+               f"{result.root / 'index.html'}", err=True)
+    if not result.ok:
+        sys.exit(1)

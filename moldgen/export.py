@@ -1,0 +1,156 @@
+"""The one module that writes files: binary STL, 3MF, SVG and the JSON report, atomically.
+
+A build stages every file as a temporary file in the output directory, and only when all of
+them are written does :meth:`Staging.commit` move them into place with ``os.replace`` (atomic
+per file on POSIX and Windows), the report last -- so a reader never sees a half-written file,
+and a report always describes files that are complete. Any error while staging removes every
+temporary file and, if this build created the output directory, the directory too: a failed
+build leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+#: Header of every STL moldgen writes (80 bytes, must not start with "solid").
+STL_HEADER = b"moldgen binary STL, units: mm"
+
+
+def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    """Binary STL (little-endian float32) of an indexed mesh; normals from the winding."""
+    v = np.asarray(vertices, dtype=np.float32)
+    f = np.asarray(faces, dtype=np.int64)
+    tri = v[f]  # (m, 3, 3) float32
+    t64 = tri.astype(np.float64)
+    nrm = np.cross(t64[:, 1] - t64[:, 0], t64[:, 2] - t64[:, 0])
+    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+    nrm = np.divide(nrm, length, out=np.zeros_like(nrm), where=length > 0)
+    rec = np.zeros(len(f), dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
+                                           ("attr", "<u2")]))
+    rec["n"] = nrm.astype(np.float32)
+    rec["v"] = tri
+    header = STL_HEADER.ljust(80, b" ")
+    return header + np.uint32(len(f)).tobytes() + rec.tobytes()
+
+
+def threemf_bytes(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]],
+                  title: str = "") -> bytes:
+    """One 3MF (unit: millimetre) with a named object per (name, vertices, faces, xy offset)."""
+    import trimesh
+    from trimesh.exchange.threemf import export_3MF
+
+    scene = trimesh.Scene(metadata={"Title": title} if title else None)
+    for name, v, f, (dx, dy) in objects:
+        mesh = trimesh.Trimesh(np.asarray(v, dtype=np.float64), np.asarray(f), process=False)
+        transform = np.eye(4)
+        transform[0, 3], transform[1, 3] = dx, dy
+        scene.add_geometry(mesh, geom_name=name, node_name=name, transform=transform)
+    return export_3MF(scene)
+
+
+def read_3mf_names(data: bytes) -> dict[str, int]:
+    """Object names -> triangle counts of a 3MF (to verify what was written)."""
+    import trimesh
+
+    scene = trimesh.load(io.BytesIO(data), file_type="3mf", force="scene")
+    return {name: int(len(g.faces)) for name, g in scene.geometry.items()}
+
+
+def json_bytes(data: Any) -> bytes:
+    return (json.dumps(data, indent=2, sort_keys=False, allow_nan=False) + "\n").encode()
+
+
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def sha256_file(path: str | os.PathLike) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    with open(path, "rb") as fh:
+        return json.load(fh)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class Staging:
+    """Stage files in ``out_dir`` and move them into place together, or remove them all.
+
+    Use as a context manager; call :meth:`commit` inside the ``with`` block. Leaving the block
+    with an exception (or without committing) removes the temporary files and, if this
+    staging created ``out_dir`` (and parents), those directories.
+    """
+
+    def __init__(self, out_dir: str | os.PathLike):
+        self.out_dir = Path(out_dir)
+        self._created: list[Path] = []
+        self._staged: list[tuple[Path, Path]] = []  # (temp, final)
+        self._committed = False
+
+    def __enter__(self) -> "Staging":
+        missing = []
+        p = self.out_dir.resolve()
+        while not p.exists():
+            missing.append(p)
+            p = p.parent
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self._created = missing  # deepest first
+        return self
+
+    def add(self, name: str, data: bytes) -> Path:
+        """Write ``data`` to a temporary file next to ``out_dir / name``; returns the final path."""
+        final = self.out_dir / name
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.out_dir)
+        try:
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; files are for sharing
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self._staged.append((Path(tmp), final))
+        return final
+
+    def commit(self, stale: Iterable[str] = ()) -> None:
+        """Move every staged file into place (in the order added), then delete ``stale`` names
+        (files of a previous build in this directory that this build does not produce)."""
+        for tmp, final in self._staged:
+            os.replace(tmp, final)
+        self._committed = True
+        keep = {final.name for _, final in self._staged}
+        for name in stale:
+            if name not in keep and "/" not in name and "\\" not in name:
+                (self.out_dir / name).unlink(missing_ok=True)
+
+    def _cleanup(self) -> None:
+        for tmp, _ in self._staged:
+            tmp.unlink(missing_ok=True)
+        for d in self._created:  # deepest first; only if we made it and it is empty again
+            try:
+                d.rmdir()
+            except OSError:
+                break
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None or not self._committed:
+            self._cleanup()

@@ -1,0 +1,18 @@
+"""Pure geometry builders for the moulds, assistors and fins (no file I/O).
+
+Modules, in dependency order:
+
+* :mod:`~moldgen.geometry.tessellation` -- segment counts and polygons from a chord tolerance
+  (math/numpy only).
+* :mod:`~moldgen.geometry.layout` -- the spiral channel: centreline, validation, the swept
+  cross-sections of the rib and the analytic channel volume (numpy only).
+* :mod:`~moldgen.geometry.kernel` -- thin manifold3d helpers (explicit polygons, mesh import,
+  status checked after every step).
+* :mod:`~moldgen.geometry.moulds`, :mod:`~moldgen.geometry.assistor`,
+  :mod:`~moldgen.geometry.fins` -- the parts, returned as ``manifold3d.Manifold``.
+
+This ``__init__`` imports nothing, so ``layout`` can be used without the CAD kernel.
+
+Coordinates: millimetres, z up, every part standing on z = 0 (the print bed) and centred on
+the z axis. The top mould's cavity floor is at z = mould_floor, its brim at mould_floor + h_s.
+"""

@@ -1,0 +1,67 @@
+"""Gripper assistor (Fig 6c): a PLA clip on the actuator rim with a finger of length L.
+
+The part is a 2-D side profile extruded by its width, so it prints lying on the profile face,
+flat, without supports. Profile coordinates (before placing on the bed): x radial, outward from
+the actuator rim at x = 0; y along the actuator's axis, the actuator's bottom (strain-limiting)
+face at y = 0 and its top at y = h_s + h_f.
+
+* **Clip**: a slot of height ``h_s + h_f + clearance`` and depth ``ASSISTOR_GRIP_MM`` between two
+  jaws of ``ASSISTOR_JAW_MM``, closed by a back of the same thickness outside the rim.
+* **Finger**: ``finger_length`` long, pointing away from the top (channelled) layer -- the
+  actuator domes with its rim bending toward the strain-limiting side, so fingers hanging
+  there swing inward and close -- with a short inward hook at the tip.
+
+One STL holds one assistor; print ``n_assistors`` of them (the report gives the count and the
+angles to glue them at, spaced evenly and clear of the tube port).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from moldgen import constants as C
+from moldgen.geometry import kernel as K
+
+
+def _rect(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+
+
+def profile(spec) -> list[np.ndarray]:
+    """Counter-clockwise rectangles whose union is the side profile (overlapping, not abutting)."""
+    g = spec.h_s + spec.h_f + spec.clearance
+    t = C.ASSISTOR_JAW_MM
+    d = C.ASSISTOR_GRIP_MM
+    tf = C.ASSISTOR_FINGER_MM
+    L = spec.finger_length
+    hook = C.ASSISTOR_HOOK_MM
+    # slot: x in [-d, 0], y in [-c/2, g - c/2] (clearance split above and below the actuator)
+    y0 = -spec.clearance / 2.0
+    y1 = y0 + g
+    back_x1 = t
+    upper = _rect(-d, y1, back_x1, y1 + t)
+    lower = _rect(-d, y0 - t, back_x1, y0)
+    back = _rect(0.0, y0 - t * 0.5, back_x1, y1 + t * 0.5)
+    fx0 = back_x1 - tf
+    finger = _rect(fx0, y0 - t - L, back_x1, y0 - t * 0.5)
+    tip = _rect(fx0 - hook, y0 - t - L, back_x1 - tf * 0.5, y0 - t - L + tf)
+    return [upper, lower, back, finger, tip]
+
+
+def assistor(spec) -> K.Manifold:
+    """One assistor, profile on the bed (z = 0), extruded to ASSISTOR_WIDTH_MM, centred in x/y."""
+    part = "assistor"
+    section = K.cross_section(profile(spec))
+    solid = K.prism(section, 0.0, C.ASSISTOR_WIDTH_MM, part, "profile extrusion")
+    lo, hi = solid.bounding_box()[:3], solid.bounding_box()[3:]
+    cx, cy = (lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0
+    return K.snap(solid.translate((-cx, -cy, 0.0)), part)
+
+
+def angles_deg(spec, inlet_angle_deg: float) -> list[float]:
+    """Where to glue the assistors: evenly spaced, the first half a spacing from the port."""
+    n = spec.n_assistors
+    if n <= 0:
+        return []
+    step = 360.0 / n
+    return [round((inlet_angle_deg + step / 2.0 + k * step) % 360.0, 3) for k in range(n)]

@@ -1,0 +1,96 @@
+"""Thin manifold3d helpers: explicit polygons only, kernel status checked after every step.
+
+Every circle here is an explicit polygon from :mod:`moldgen.geometry.tessellation`; nothing
+relies on manifold3d's process-global circle resolution.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import manifold3d as m3d
+import numpy as np
+
+from moldgen import constants as C
+from moldgen.checks import kernel
+from moldgen.geometry.tessellation import circle_polygon
+
+Manifold = m3d.Manifold
+CrossSection = m3d.CrossSection
+
+
+def cross_section(polys: Sequence[np.ndarray]) -> CrossSection:
+    """A CrossSection from counter-clockwise outer contours (clockwise ones are holes)."""
+    return CrossSection([np.ascontiguousarray(p, dtype=np.float64) for p in polys],
+                        m3d.FillRule.Positive)
+
+
+def prism(section: CrossSection, z0: float, z1: float, part: str, step: str) -> Manifold:
+    """Extrude a cross-section from z0 to z1."""
+    if section.is_empty():
+        from moldgen.errors import GeometryError
+
+        raise GeometryError(part, f"kernel status after {step}", "empty cross-section")
+    solid = section.extrude(z1 - z0).translate((0.0, 0.0, z0))
+    return kernel(solid, part, step)
+
+
+def cylinder(radius: float, z0: float, z1: float, tol: float, part: str, step: str,
+             center: tuple[float, float] = (0.0, 0.0)) -> Manifold:
+    """Area-equal polygonal cylinder (explicit segment count from the chord tolerance)."""
+    return prism(cross_section([circle_polygon(radius, tol, center)]), z0, z1, part, step)
+
+
+def from_arrays(vertices: np.ndarray, faces: np.ndarray, part: str, step: str) -> Manifold:
+    """A Manifold from an indexed triangle mesh (float64); raises if it is not a 2-manifold."""
+    mesh = m3d.Mesh64(vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
+                      tri_verts=np.ascontiguousarray(faces, dtype=np.uint64))
+    return kernel(Manifold(mesh), part, step)
+
+
+def union(solids: Sequence[Manifold], part: str, step: str) -> Manifold:
+    return kernel(Manifold.batch_boolean(list(solids), m3d.OpType.Add), part, step)
+
+
+def difference(a: Manifold, cutters: Sequence[Manifold], part: str, step: str) -> Manifold:
+    return kernel(Manifold.batch_boolean([a, *cutters], m3d.OpType.Subtract), part, step)
+
+
+def intersection(a: Manifold, b: Manifold, part: str, step: str,
+                 allow_empty: bool = False) -> Manifold:
+    return kernel(a ^ b, part, step, allow_empty=allow_empty)
+
+
+def snap(solid: Manifold, part: str) -> Manifold:
+    """Collapse edges shorter than MESH_SNAP_MM (and sliver triangles) before float32 export.
+
+    CSG leaves intersection vertices arbitrarily close to existing ones (an edge of one solid
+    crossing a face a hair from another vertex). Distinct in float64, such pairs round to the
+    same float32 point in an STL and the triangles between them become zero-area slivers; a
+    slicer's reader then merges them and the mesh is no longer watertight. Simplifying to a
+    tolerance well above float32 spacing (yet far below a layer) removes the pairs.
+    """
+    return kernel(solid.simplify(C.MESH_SNAP_MM), part, "snap (simplify to MESH_SNAP_MM)")
+
+
+def to_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices float64 (n, 3), faces int64 (m, 3))."""
+    mesh = solid.to_mesh64()
+    v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+    f = np.asarray(mesh.tri_verts, dtype=np.int64)
+    return v, f
+
+
+def float32_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices rounded to float32 (what every STL holds), faces; exactly what is exported."""
+    v, f = to_arrays(solid)
+    return v.astype(np.float32), f
+
+
+def rotate_z(solid: Manifold, degrees: float) -> Manifold:
+    return solid.rotate((0.0, 0.0, degrees))
+
+
+def deg(rad: float) -> float:
+    return math.degrees(rad)

@@ -1,0 +1,607 @@
+"""The spiral channel: centreline, validation, swept rib cross-sections and analytic volume.
+
+numpy only (no CAD kernel): ``moldgen predict``-like callers and the tests can use it cheaply.
+
+Geometry (all mm; the cast's bonded face is z = 0, the channel rises to z = h):
+
+* **Centreline.** Archimedean spiral ``r(phi) = r_start + b phi`` (counter-clockwise, ``b =
+  pitch / 2 pi``, pitch ``p ~ channel_width + channel_wall``), from ``r_start = R_in +
+  margin_in + w/2`` at phi = 0 to ``r_end = R - margin_out - w/2`` -- the spiral ends at a
+  *fractional* turn exactly at the outer margin, so both margins hold as given and no area is
+  wasted; the number of turns is ``(r_end - r_start) / p`` and must be >= 1. The pitch is
+  raised slightly above ``w + wall`` where needed so that the wall measured along the normal
+  (not radially) is never below ``channel_wall`` (see :func:`_pitch_for_wall`).
+  Then a quarter-circle **bend** of radius ``INLET_BEND_RADIUS_FACTOR * max(w, port)`` turns the
+  channel outward, and a straight **port** runs along the end normal (1-2 deg off radial) out
+  through the rim and half way into the mould wall. Width and height blend linearly over the
+  bend from the channel's to the port's (a square ``tube_od - TUBE_PORT_INTERFERENCE_MM``).
+* **Band.** The channel footprint is the centreline offset by ``u`` in ``[-w/2, w/2]`` along the
+  true normal; ends are cut perpendicular. With ``(s, u) -> c(s) + u n(s)`` the area element is
+  ``(1 + u kappa) du ds``, so the band's area is exactly ``w L`` and its volume is
+  ``integral (A + kappa M_u) ds`` with A and M_u the area and first moment (in u) of the
+  cross-section -- ``w integral h ds`` plus a curvature term ``kappa M_u`` that vanishes for
+  theta = 0 and is bounded by ``|tan theta| w^3 kappa_max / 12`` per unit length.
+* **Height.** ``h(r) = h_c - tan(theta) (r - r_mid)`` with ``r_mid = (r_start + r_end) / 2``:
+  **h_c is measured at the mid-span radius of the spiral's centreline**, so the channel volume
+  stays comparable across theta. theta < 0: taller toward the rim.
+* **Draft.** With a draft angle the rib (the channel's negative) narrows upward: the channel is
+  ``w`` wide on the bonded face and ``w - 2 h tan(draft)`` at its roof.
+
+Tessellation: the centreline is sampled so that the outer offset's chord sagitta is within the
+chord tolerance, and every cross-section is scaled about the local centre of curvature by the
+area-equal factor ``sqrt(a / sin a)`` (a = turning angle per segment), so the swept polygon has
+the band's exact area (see :mod:`moldgen.geometry.tessellation`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from moldgen import constants as C
+from moldgen.errors import SpecError
+from moldgen.geometry.tessellation import area_equal_factor, turn_step
+
+#: Gauss-Legendre nodes for the analytic integrals (exact to ~1e-12 on these smooth integrands).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+
+
+@dataclass(frozen=True)
+class ChannelLayout:
+    """The validated channel of one spec (inputs copied, derived values computed)."""
+
+    R: float
+    R_in: float
+    h_s: float
+    width: float
+    wall: float
+    pitch: float
+    r_start: float
+    r_end: float
+    h_c: float
+    tan_theta: float
+    tan_draft: float
+    port: float  # square port: width = height
+    bend_radius: float
+    wall_reach: float  # how far the port rib runs past the rim into the mould wall
+    tol: float
+
+    # derived (filled by layout_from_spec)
+    turns: float = 0.0
+    phi_end: float = 0.0
+    wall_min: float = 0.0
+    h_min: float = 0.0
+    h_max: float = 0.0
+    spiral_length: float = 0.0
+    spiral_volume: float = 0.0
+    spiral_volume_simple: float = 0.0
+    inlet_volume: float = 0.0
+    inlet_angle_deg: float = 0.0
+    extras: dict = field(default_factory=dict, compare=False)
+
+    # --- basic curves ---
+    @property
+    def b(self) -> float:
+        return self.pitch / (2.0 * math.pi)
+
+    @property
+    def r_mid(self) -> float:
+        return 0.5 * (self.r_start + self.r_end)
+
+    def height(self, r):
+        """Channel height h(r), mm (scalar or array)."""
+        return self.h_c - self.tan_theta * (np.asarray(r, dtype=float) - self.r_mid)
+
+    @property
+    def volume(self) -> float:
+        """Channel volume inside the rim (spiral + bend + port), mm^3."""
+        return self.spiral_volume + self.inlet_volume
+
+    @property
+    def height_start(self) -> float:
+        return float(self.height(self.r_start))
+
+    @property
+    def height_end(self) -> float:
+        return float(self.height(self.r_end))
+
+    def to_dict(self) -> dict:
+        """The report's ``channel`` section."""
+        return {
+            "r_start_mm": self.r_start,
+            "r_end_mm": self.r_end,
+            "r_mid_mm": self.r_mid,
+            "pitch_mm": self.pitch,
+            "width_mm": self.width,
+            "wall_min_mm": self.wall_min,
+            "turns": self.turns,
+            "length_mm": self.spiral_length,
+            "height_start_mm": self.height_start,
+            "height_end_mm": self.height_end,
+            "height_mid_mm": self.h_c,
+            "height_min_mm": self.h_min,
+            "height_max_mm": self.h_max,
+            "roof_min_mm": self.h_s - max(self.h_max, self.port),
+            "draft_deg": math.degrees(math.atan(self.tan_draft)),
+            "port_width_mm": self.port,
+            "port_height_mm": self.port,
+            "inlet_angle_deg": self.inlet_angle_deg,
+            "volume_ml": self.volume / 1000.0,
+            "spiral_volume_ml": self.spiral_volume / 1000.0,
+            "inlet_volume_ml": self.inlet_volume / 1000.0,
+            "curvature_term_ml": (self.spiral_volume - self.spiral_volume_simple) / 1000.0,
+        }
+
+    # --- centreline samples -------------------------------------------------------------
+    def spiral_point(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        r = self.r_start + self.b * phi
+        return np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+
+    def spiral_frame(self, phi):
+        """(point, unit tangent, outward unit normal, signed curvature) at phi."""
+        phi = np.asarray(phi, dtype=float)
+        b = self.b
+        r = self.r_start + b * phi
+        c, s = np.cos(phi), np.sin(phi)
+        p = np.stack([r * c, r * s], axis=-1)
+        d = np.stack([b * c - r * s, b * s + r * c], axis=-1)
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        n = np.stack([d[..., 1], -d[..., 0]], axis=-1)  # right normal = outward
+        kappa = (r * r + 2 * b * b) / (r * r + b * b) ** 1.5
+        return p, d, n, kappa
+
+    def end_frame(self):
+        p, t, n, _ = self.spiral_frame(self.phi_end)
+        return p, t, n
+
+    def bend_centre(self):
+        e, _, n = self.end_frame()
+        return e + self.bend_radius * n
+
+    def bend_frame(self, psi):
+        """Bend (right turn, radius rho): point, tangent, outward(right) normal, curvature."""
+        psi = np.asarray(psi, dtype=float)
+        e, t, n = self.end_frame()
+        rho = self.bend_radius
+        cc = e + rho * n
+        cp, sp = np.cos(psi)[..., None], np.sin(psi)[..., None]
+        p = cc - rho * cp * n + rho * sp * t
+        tan = cp * t + sp * n
+        nn = cp * n - sp * t  # right normal of the tangent; points to the bend centre
+        kappa = np.full(psi.shape, -1.0 / rho)
+        return p, tan, nn, kappa
+
+    def port_line(self):
+        """Start point, direction, right normal of the straight port, and its length."""
+        e, t, n = self.end_frame()
+        s0 = e + self.bend_radius * (n + t)
+        d = n
+        m = -t
+        reach = self.R + self.wall_reach
+        q = float(np.dot(s0, d))
+        length = -q + math.sqrt(q * q - float(np.dot(s0, s0)) + reach * reach)
+        return s0, d, m, length
+
+    def blend(self, psi):
+        """0 at the start of the bend, 1 at its end (linear in arc length)."""
+        return np.clip(np.asarray(psi, dtype=float) / (math.pi / 2), 0.0, 1.0)
+
+    def width_at(self, lam):
+        return self.width + (self.port - self.width) * lam
+
+    def top_height(self, xy, lam):
+        """Top of the rib at points xy (..., 2) for blend parameter lam (broadcast)."""
+        r = np.linalg.norm(xy, axis=-1)
+        return (1.0 - lam) * self.height(r) + lam * self.port
+
+
+# --------------------------------------------------------------------------------------------
+def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayout:
+    """Compute and validate the channel of a :class:`~moldgen.spec.DesignSpec`.
+
+    Raises :class:`~moldgen.errors.SpecError` naming the parameter to change when the spiral
+    has fewer than one turn, overlaps itself or folds, when a channel height, roof, wall or the
+    tube port leaves its limits.
+    """
+    w = spec.channel_width
+    R, R_in = spec.R, spec.R_in
+    r_start = R_in + spec.margin_in + w / 2.0
+    r_end = R - spec.margin_out - w / 2.0
+    pitch = _pitch_for_wall(r_start, r_end, w, spec.channel_wall)
+    turns = (r_end - r_start) / pitch
+    size_param = "--rin" if spec.is_annulus else "--R"
+    if turns < 1.0:
+        span = f"{R_in:g}..{R:g} mm" if spec.is_annulus else f"0..{R:g} mm"
+        raise SpecError(
+            size_param, spec.rin if spec.is_annulus else R,
+            f"a design whose spiral makes >= 1 turn (this one fits {max(turns, 0):.2f} turns of "
+            f"pitch {pitch:g} mm in {span} after margins)",
+            ("lower --rin" if spec.is_annulus else "raise --R")
+            + ", or narrow --channel-width/--channel-wall/--margin-in/--margin-out")
+
+    port = spec.tube_od - C.TUBE_PORT_INTERFERENCE_MM
+    tan_theta = math.tan(math.radians(spec.theta))
+    tan_draft = math.tan(math.radians(spec.draft))
+    lay = ChannelLayout(
+        R=R, R_in=R_in, h_s=spec.h_s, width=w, wall=spec.channel_wall, pitch=pitch,
+        r_start=r_start, r_end=r_end, h_c=spec.h_c, tan_theta=tan_theta, tan_draft=tan_draft,
+        port=port, bend_radius=C.INLET_BEND_RADIUS_FACTOR * max(w, port),
+        wall_reach=C.INLET_WALL_PENETRATION * spec.mould_wall, tol=spec.tolerance,
+        turns=turns, phi_end=2.0 * math.pi * turns)
+
+    # --- folding offsets (curvature radius < w/2), worst at the inner end ---
+    _, _, _, k0 = lay.spiral_frame(0.0)
+    if 1.0 / float(k0) <= w / 2.0:
+        raise SpecError("--channel-width", w,
+                        f"< {2.0 / float(k0):.3g} mm (twice the spiral's curvature radius at its "
+                        "inner end; wider channels fold)", "raise --margin-in or narrow the channel")
+
+    # --- wall between turns, measured along the normal (worst on the innermost turn) ---
+    wall_min = _min_turn_gap(lay) - w
+    if wall_min < C.MIN_SILICONE_WALL_MM:
+        raise SpecError("--channel-wall", spec.channel_wall,
+                        f"a pitch that leaves >= {C.MIN_SILICONE_WALL_MM:g} mm of silicone between "
+                        f"turns (the innermost turn leaves {wall_min:.2f} mm: the spiral's normal "
+                        "spacing is less than its pitch near the centre)",
+                        "raise --channel-wall or --margin-in")
+
+    # --- heights, over the whole footprint (edges included) ---
+    r_lo, r_hi = r_start - w / 2.0, r_end + w / 2.0
+    hs = lay.height(np.array([r_lo, r_hi]))
+    h_min, h_max = float(hs.min()), float(hs.max())
+    h_param = "--theta" if spec.theta != 0.0 else "--hc"
+    h_value = spec.theta if spec.theta != 0.0 else spec.h_c
+    if h_min < C.MIN_CHANNEL_MM:
+        raise SpecError(h_param, h_value,
+                        f"a channel >= {C.MIN_CHANNEL_MM:g} mm high everywhere (it falls to "
+                        f"{h_min:.2f} mm at r = {r_lo if hs[0] < hs[1] else r_hi:.1f} mm)",
+                        "reduce |--theta| or raise --hc")
+    if spec.h_s - h_max < C.MIN_SILICONE_ROOF_MM:
+        raise SpecError(h_param, h_value,
+                        f"a roof >= {C.MIN_SILICONE_ROOF_MM:g} mm over the channel (h_s - h_max = "
+                        f"{spec.h_s - h_max:.2f} mm; h_max = {h_max:.2f} mm)",
+                        "reduce |--theta|, lower --hc or raise --hs")
+    top_w = w - 2.0 * max(h_max, port) * tan_draft
+    if top_w < C.MIN_CHANNEL_MM:
+        raise SpecError("--draft", spec.draft,
+                        f"a rib still >= {C.MIN_CHANNEL_MM:g} mm wide at its top ({top_w:.2f} mm)",
+                        "reduce --draft or widen the channel")
+
+    # --- tube port ---
+    if port < C.MIN_CHANNEL_MM:
+        raise SpecError("--tube-od", spec.tube_od,
+                        f">= {C.MIN_CHANNEL_MM + C.TUBE_PORT_INTERFERENCE_MM:g} mm (the port is "
+                        f"{C.TUBE_PORT_INTERFERENCE_MM:g} mm under the tube OD)")
+    if spec.h_s - port < C.MIN_SILICONE_ROOF_MM:
+        raise SpecError("--tube-od", spec.tube_od,
+                        f"<= {spec.h_s - C.MIN_SILICONE_ROOF_MM + C.TUBE_PORT_INTERFERENCE_MM:g} mm "
+                        f"(the {port:g} mm port must leave a {C.MIN_SILICONE_ROOF_MM:g} mm roof "
+                        f"in the {spec.h_s:g} mm top layer)", "use a thinner tube or raise --hs")
+    if port - 2.0 * port * tan_draft < C.MIN_CHANNEL_MM:
+        raise SpecError("--draft", spec.draft, "a port rib >= 1 mm wide at its top")
+    # the bend must stay inside the rim, so the rim cuts the straight, square port
+    bend_pts = _bend_outline(lay)
+    r_bend = float(np.linalg.norm(bend_pts, axis=-1).max())
+    if r_bend > R - C.INLET_RIM_CLEARANCE_MM:
+        raise SpecError("--margin-out", spec.margin_out,
+                        f"a margin that fits the inlet bend (it reaches r = {r_bend:.2f} mm, rim "
+                        f"at {R:g} mm)", "raise --margin-out or use a thinner --tube-od")
+
+    e, _, _ = lay.end_frame()
+    inlet_angle = round(math.degrees(math.atan2(e[1], e[0])) % 360.0, 9) % 360.0
+    object.__setattr__(lay, "wall_min", wall_min)
+    object.__setattr__(lay, "h_min", h_min)
+    object.__setattr__(lay, "h_max", h_max)
+    object.__setattr__(lay, "inlet_angle_deg", inlet_angle)
+    object.__setattr__(lay, "spiral_length", spiral_length(lay))
+    vol, simple = _spiral_volume(lay)
+    object.__setattr__(lay, "spiral_volume", vol)
+    object.__setattr__(lay, "spiral_volume_simple", simple)
+    object.__setattr__(lay, "inlet_volume", _bend_volume(lay) + _port_volume(lay))
+
+    if check_inlet_clearance:
+        gap = _inlet_clearance(lay)
+        if gap < C.MIN_SILICONE_WALL_MM:
+            raise SpecError("--channel-wall", spec.channel_wall,
+                            f"a wall >= {C.MIN_SILICONE_WALL_MM:g} mm between the inlet and the "
+                            f"previous turn ({gap:.2f} mm)", "raise --channel-wall")
+    return lay
+
+
+# --- validation helpers ---------------------------------------------------------------------
+def _pitch_for_wall(r_start: float, r_end: float, w: float, wall: float) -> float:
+    """Pitch whose *normal* spacing between turns is at least ``w + wall`` everywhere.
+
+    The radial spacing of an Archimedean spiral is its pitch p, but the spacing along the
+    normal is ``~ p cos(alpha)`` with ``tan(alpha) = p / (2 pi r)``: about 1.5 % less on the
+    innermost turn of a disk design. Starting from ``p = w + wall`` the pitch is raised by the
+    shortfall until the innermost turn keeps the requested wall (2-3 fixed-point steps), so
+    ``--channel-wall`` is the minimum silicone wall, not a nominal one.
+    """
+    pitch = w + wall
+    if r_end - r_start < 2.0 * pitch:  # fewer than ~2 turns: let the turn check decide
+        probe_end = r_start + 2.0 * pitch
+    else:
+        probe_end = r_end
+    for _ in range(8):
+        probe = ChannelLayout(R=0, R_in=0, h_s=0, width=w, wall=wall, pitch=pitch,
+                              r_start=r_start, r_end=probe_end, h_c=0, tan_theta=0, tan_draft=0,
+                              port=0, bend_radius=0, wall_reach=0, tol=1,
+                              phi_end=2.0 * math.pi * (probe_end - r_start) / pitch)
+        short = (w + wall) - _min_turn_gap(probe)
+        if short <= 1e-9:
+            break
+        pitch += short + 1e-9
+    return pitch
+
+
+def _min_turn_gap(lay: ChannelLayout) -> float:
+    """Smallest centreline distance between adjacent turns, along the inner turn's normal.
+
+    For points p on the innermost turn, Newton-solve for t where p + t n lies on the next turn
+    (radius ``r_start + b (angle + 2 pi)`` at its polar angle); worst case is near the centre,
+    where the normal leans furthest from radial and the spacing is ``~ p cos(alpha) < p``.
+    """
+    n = 64
+    phi = np.linspace(0.0, min(2.0 * math.pi, lay.phi_end - 2.0 * math.pi), n)
+    p, _, nn, _ = lay.spiral_frame(phi)
+
+    def f(t):
+        q = p + t[:, None] * nn
+        ang = np.arctan2(q[:, 1], q[:, 0])
+        ang = phi + (np.mod(ang - phi + math.pi, 2.0 * math.pi) - math.pi)
+        return np.linalg.norm(q, axis=1) - (lay.r_start + lay.b * (ang + 2.0 * math.pi))
+
+    t = np.full(n, lay.pitch)
+    for _ in range(50):
+        ft = f(t)
+        df = (f(t + 1e-6) - ft) / 1e-6
+        step = ft / df
+        t = t - step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    return float(t.min())
+
+
+def _bend_outline(lay: ChannelLayout) -> np.ndarray:
+    psi = np.linspace(0.0, math.pi / 2, 33)
+    p, _, nn, _ = lay.bend_frame(psi)
+    half = lay.width_at(lay.blend(psi))[:, None] / 2.0
+    return np.concatenate([p + half * nn, p - half * nn])
+
+
+def _inlet_clearance(lay: ChannelLayout) -> float:
+    """Silicone between the inlet (bend + port inside the rim) and the spiral's earlier turns."""
+    psi = np.linspace(0.0, math.pi / 2, 41)
+    p, _, nn, _ = lay.bend_frame(psi)
+    half = lay.width_at(lay.blend(psi))[:, None] / 2.0
+    s0, d, m, length = lay.port_line()
+    v = np.linspace(0.0, length, 41)[:, None]
+    q = s0 + v * d
+    q = q[np.linalg.norm(q, axis=1) < lay.R]
+    pts = np.concatenate([p + half * nn, p - half * nn, q + lay.port / 2 * m, q - lay.port / 2 * m,
+                          p, q])
+    # earlier turns: the previous turn around the inlet's polar angle is the nearest one (any
+    # turn further in is at least a pitch further away); the inlet spans well under a radian
+    lo = max(lay.phi_end - 2.0 * math.pi - math.pi / 2.0, 0.0)
+    phi = np.linspace(lo, max(lay.phi_end - math.pi, lo), 800)
+    c = lay.spiral_point(phi)
+    dist = np.sqrt(((pts[:, None, :] - c[None, :, :]) ** 2).sum(-1)).min()
+    # subtract the spiral's half width (the inlet points are already on the inlet's edges)
+    return float(dist - lay.width / 2.0)
+
+
+def spiral_length(lay: ChannelLayout) -> float:
+    """Arc length of the Archimedean centreline, closed form."""
+    b = lay.b
+
+    def F(r):
+        q = math.hypot(r, b)
+        return (r * q + b * b * math.log(r + q)) / (2.0 * b)
+
+    return F(lay.r_end) - F(lay.r_start)
+
+
+# --- cross-sections and analytic volume -----------------------------------------------------
+def _section_edges(lay: ChannelLayout, p, nn, lam, width):
+    """Top-edge offsets (u_in, u_out) and heights (H_in, H_out) of cross-sections.
+
+    The rib side walls go from (+-w/2, 0) on the floor to (u_top, H) at the top, with
+    ``|u_top| = w/2 - H tan(draft)`` and H the top height at that point: a fixed point, solved
+    by iteration (converges at once, since dH/du tan(draft) << 1).
+    """
+    half = width / 2.0
+    u_in, u_out = -half, half
+    for _ in range(4):
+        h_in = lay.top_height(p + u_in[..., None] * nn, lam)
+        h_out = lay.top_height(p + u_out[..., None] * nn, lam)
+        u_in = -(half - h_in * lay.tan_draft)
+        u_out = half - h_out * lay.tan_draft
+    return u_in, u_out, h_in, h_out
+
+
+def _quad_area_moment(half, u_in, u_out, h_in, h_out):
+    """Area and first u-moment of the section (-half,0),(half,0),(u_out,h_out),(u_in,h_in)."""
+    xs = np.stack([-half, half, u_out, u_in], axis=-1)
+    zs = np.stack([np.zeros_like(half), np.zeros_like(half), h_out, h_in], axis=-1)
+    x1, z1 = np.roll(xs, -1, axis=-1), np.roll(zs, -1, axis=-1)
+    cross = xs * z1 - x1 * zs
+    area = 0.5 * cross.sum(-1)
+    mom = (cross * (xs + x1)).sum(-1) / 6.0
+    return area, mom
+
+
+def _gauss(fn, a: float, b: float, pieces: int) -> float:
+    edges = np.linspace(a, b, pieces + 1)
+    mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
+    half = 0.5 * (edges[1:] - edges[:-1])[:, None]
+    x = (mid + half * _GL_X[None, :]).ravel()
+    wts = (half * _GL_W[None, :]).ravel()
+    return float(np.dot(fn(x), wts))
+
+
+def _spiral_volume(lay: ChannelLayout) -> tuple[float, float]:
+    """Exact band volume and the simple ``w integral h ds`` (both mm^3)."""
+    b = lay.b
+
+    def integrand(phi, simple=False):
+        p, _, nn, kappa = lay.spiral_frame(phi)
+        r = lay.r_start + b * phi
+        ds = np.sqrt(r * r + b * b)
+        if simple:
+            return lay.width * lay.height(r) * ds
+        lam = np.zeros_like(phi)
+        half = np.full_like(phi, lay.width / 2.0)
+        u_in, u_out, h_in, h_out = _section_edges(lay, p, nn, lam, 2 * half)
+        area, mom = _quad_area_moment(half, u_in, u_out, h_in, h_out)
+        return (area + kappa * mom) * ds
+
+    pieces = max(8, int(lay.phi_end / 0.25))
+    vol = _gauss(integrand, 0.0, lay.phi_end, pieces)
+    simple = _gauss(lambda x: integrand(x, True), 0.0, lay.phi_end, pieces)
+    return vol, simple
+
+
+def _bend_volume(lay: ChannelLayout) -> float:
+    rho = lay.bend_radius
+
+    def integrand(psi):
+        p, _, nn, kappa = lay.bend_frame(psi)
+        lam = lay.blend(psi)
+        width = lay.width_at(lam)
+        u_in, u_out, h_in, h_out = _section_edges(lay, p, nn, lam, width)
+        area, mom = _quad_area_moment(width / 2.0, u_in, u_out, h_in, h_out)
+        return (area + kappa * mom) * rho
+
+    return _gauss(integrand, 0.0, math.pi / 2, 8)
+
+
+def _port_volume(lay: ChannelLayout) -> float:
+    """Straight square port from the bend to the rim circle r = R (the cast's opening)."""
+    s0, d, m, _ = lay.port_line()
+    half = lay.port / 2.0
+    td = lay.tan_draft
+    H = lay.port
+
+    def length_inside(u):
+        q = s0[None, :] + u[:, None] * m[None, :]
+        qd = q @ d
+        return -qd + np.sqrt(qd * qd - (q * q).sum(1) + lay.R * lay.R)
+
+    def zmax(u):
+        if td == 0.0:
+            return np.full_like(u, H)
+        return np.minimum(H, (half - np.abs(u)) / td)
+
+    if td == 0.0:
+        return _gauss(lambda u: length_inside(u) * H, -half, half, 8)
+    k = half - H * td  # kink of the drafted section
+    total = _gauss(lambda u: length_inside(u) * zmax(u), -k, k, 8)
+    total += _gauss(lambda u: length_inside(u) * zmax(u), -half, -k, 4)
+    total += _gauss(lambda u: length_inside(u) * zmax(u), k, half, 4)
+    return total
+
+
+# --- swept rib mesh -----------------------------------------------------------------------
+def _spiral_params(lay: ChannelLayout) -> np.ndarray:
+    """Sample angles: outer offset's chord sagitta <= tol; no short last step."""
+    fine = np.linspace(0.0, lay.phi_end, max(2000, int(lay.phi_end * 200)))
+    _, _, _, kappa = lay.spiral_frame(fine)
+    r = lay.r_start + lay.b * fine
+    ds_dphi = np.sqrt(r * r + lay.b * lay.b)
+    dturn_dphi = kappa * ds_dphi
+    x = 1.0 - lay.tol / (1.0 / kappa + lay.width / 2.0)  # turn_step(), vectorised
+    step = np.minimum(math.pi / 2, 2.0 * np.arccos(np.clip(x, -1.0, 1.0)))
+    density = dturn_dphi / step  # segments per radian of phi
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(fine))])
+    n = max(4, math.ceil(cum[-1]))
+    return np.interp(np.linspace(0.0, cum[-1], n + 1), cum, fine)
+
+
+def rib_sections(lay: ChannelLayout, embed: float = C.CSG_OVERLAP_MM):
+    """Cross-sections of the swept rib: array (N, 4, 3) of [bottom-in, bottom-out, top-out,
+    top-in] per section, z = 0 on the cavity floor, bottoms at z = -embed.
+
+    Each section is scaled about its local centre of curvature by the area-equal factor of its
+    neighbouring segments (see the module doc), so the swept footprint has the band's area.
+    """
+    phi = _spiral_params(lay)
+    ps, _, ns, ks = lay.spiral_frame(phi)
+    rho_b = lay.bend_radius
+    w_max = max(lay.width, lay.port)
+    nb = max(2, math.ceil((math.pi / 2) / turn_step(rho_b + w_max / 2.0, lay.tol)))
+    psi = np.linspace(0.0, math.pi / 2, nb + 1)[1:]
+    pb, _, nb_, kb = lay.bend_frame(psi)
+    s0, d, m, length = lay.port_line()
+
+    pts = np.concatenate([ps, pb, (s0 + length * d)[None, :]])
+    nrm = np.concatenate([ns, nb_, m[None, :]])
+    kap = np.concatenate([ks, kb, [0.0]])
+    lam = np.concatenate([np.zeros(len(ps)), lay.blend(psi), [1.0]])
+    width = lay.width_at(lam)
+
+    # per-segment area-equal scale k and centreline shift (k - 1)/kappa, averaged to vertices
+    seg_len = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    seg_k = 0.5 * (kap[1:] + kap[:-1])
+    is_port = np.zeros(len(seg_len), bool)
+    is_port[-1] = True
+    seg_k[is_port] = 0.0
+    seg_k[len(ps) - 1] = kb[0]  # first bend segment: the bend's curvature
+    turn = np.abs(seg_k) * seg_len
+    fac = np.sqrt(np.where(turn > 1e-6, turn / np.sin(np.maximum(turn, 1e-6)), 1.0)) \
+        + np.where(turn > 1e-6, 0.0, turn * turn / 12.0)  # area_equal_factor(), vectorised
+    with np.errstate(divide="ignore", invalid="ignore"):
+        shift = np.where(np.abs(seg_k) > 1e-12, (fac - 1.0) / np.where(seg_k == 0, 1, seg_k), 0.0)
+    vk = np.empty(len(pts))
+    vs = np.empty(len(pts))
+    vk[0], vs[0] = fac[0], shift[0]
+    vk[-1], vs[-1] = fac[-1], shift[-1]
+    vk[1:-1] = 0.5 * (fac[1:] + fac[:-1])
+    vs[1:-1] = 0.5 * (shift[1:] + shift[:-1])
+
+    u_in, u_out, h_in, h_out = _section_edges(lay, pts, nrm, lam, width)
+    half_b = width / 2.0 + embed * lay.tan_draft
+
+    def place(u):
+        return pts + ((vk * u + vs)[:, None]) * nrm
+
+    bi, bo = place(-half_b), place(half_b)
+    to, ti = place(u_out), place(u_in)
+    # Heights stay those of the *true* edge points (from _section_edges), not of the placed
+    # ones: along the true offset curve r is constant, so a chord between two vertices of
+    # height h(r) integrates to exactly A h(r); re-evaluating h at the area-equal (outward
+    # shifted) vertices would bias the volume by tan(theta) * (2/3) tol.
+    z_b = np.full(len(pts), -embed)
+    sec = np.stack([
+        np.column_stack([bi, z_b]), np.column_stack([bo, z_b]),
+        np.column_stack([to, h_out]), np.column_stack([ti, h_in]),
+    ], axis=1)
+    return sec
+
+
+def sweep_mesh(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed, outward-oriented triangle mesh (vertices (4N, 3), faces) of swept quads."""
+    n = len(sections)
+    verts = sections.reshape(-1, 3)
+    idx = np.arange(4 * n).reshape(n, 4)
+    faces = []
+    for j in range(4):
+        a = idx[:-1, j]
+        b_ = idx[1:, j]
+        c = idx[1:, (j + 1) % 4]
+        d = idx[:-1, (j + 1) % 4]
+        faces.append(np.column_stack([a, b_, c]))
+        faces.append(np.column_stack([a, c, d]))
+    s, e = idx[0], idx[-1]
+    faces.append(np.array([[s[0], s[1], s[2]], [s[0], s[2], s[3]]]))
+    faces.append(np.array([[e[0], e[2], e[1]], [e[0], e[3], e[2]]]))
+    faces = np.concatenate(faces).astype(np.int64)
+    # orient outward (the formula above is outward for this frame; assert by signed volume)
+    v0, v1, v2 = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
+    vol = np.einsum("ij,ij->i", v0, np.cross(v1, v2)).sum() / 6.0
+    if vol < 0:
+        faces = faces[:, ::-1]
+    return verts, faces

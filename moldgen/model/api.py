@@ -1,0 +1,165 @@
+"""``predict(spec)``: doming angle, dome profile and cavity volume of one design, both models."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from moldgen import constants as C
+from moldgen.model import closed_form as cf
+from moldgen.profiles import Profile, profile_for_spec
+
+VALIDITY = (
+    "Linear small-deflection Kirchhoff plate theory (rotation = slope, so phi_deg = degrees of "
+    "the rim slope; trustworthy for slopes well below ~20 deg), equal Poisson's ratio in both "
+    "layers, channelled layer homogenised, free edges, no pressure load on the plate. The strain "
+    "profiles are the paper's DIC fits at its 4 mL air input (peak strain ~0.2); --strain scales "
+    "them linearly. 'thin' is the paper's thin-film model (Eq. 1-5, h_f << h_s); 'composite' is "
+    "the same plate with the true neutral axis and both layers' stiffness.")
+
+MODELS = ("composite", "thin")
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Model output for one :class:`~moldgen.spec.DesignSpec`.
+
+    Angles in degrees, lengths in mm, volumes in mL. ``*_thin`` is the paper's thin-film model,
+    ``*_composite`` the finite-thickness bilayer; the unsuffixed values are those of ``model``.
+    ``u_z`` is the height above the rim plane (u_z(R) = 0, >= 0 for expanding strain);
+    ``cavity_volume_ml`` = int_{R_in}^R 2 pi r u_z dr (for an annulus it does not include the
+    hole's cylinder pi R_in^2 u_z(R_in), reported as ``hole_cylinder_volume_ml``).
+    """
+
+    spec: Any
+    model: str
+    profile: str
+    profile_description: str
+    peak_r_over_R: float | None
+    phi_deg_thin: float
+    phi_deg_composite: float
+    dome_height_mm_thin: float
+    dome_height_mm_composite: float
+    cavity_volume_ml_thin: float
+    cavity_volume_ml_composite: float
+    r_mm: np.ndarray = field(repr=False)
+    u_z_mm_thin: np.ndarray = field(repr=False)
+    u_z_mm_composite: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()
+    validity: str = VALIDITY
+
+    def _pick(self, name: str):
+        return getattr(self, f"{name}_{self.model}")
+
+    @property
+    def phi_deg(self) -> float:
+        return self._pick("phi_deg")
+
+    @property
+    def dome_height_mm(self) -> float:
+        return self._pick("dome_height_mm")
+
+    @property
+    def cavity_volume_ml(self) -> float:
+        return self._pick("cavity_volume_ml")
+
+    @property
+    def u_z_mm(self) -> np.ndarray:
+        return self._pick("u_z_mm")
+
+    @property
+    def hole_cylinder_volume_ml(self) -> float:
+        """pi R_in^2 u_z(R_in) of the reported model (0 for a disk), mL."""
+        return math.pi * self.spec.R_in ** 2 * self.dome_height_mm / 1000.0
+
+    @property
+    def composite_over_thin(self) -> float:
+        """The ratio of the two models (the same for phi, height, volume and u_z)."""
+        return self.phi_deg_composite / self.phi_deg_thin if self.phi_deg_thin else float("nan")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Flat, JSON-ready: the outputs, the resolved inputs, warnings and the validity note."""
+        s = self.spec
+        return {
+            "phi_deg": self.phi_deg,
+            "phi_deg_thin": self.phi_deg_thin,
+            "phi_deg_composite": self.phi_deg_composite,
+            "dome_height_mm": self.dome_height_mm,
+            "dome_height_mm_thin": self.dome_height_mm_thin,
+            "dome_height_mm_composite": self.dome_height_mm_composite,
+            "cavity_volume_ml": self.cavity_volume_ml,
+            "cavity_volume_ml_thin": self.cavity_volume_ml_thin,
+            "cavity_volume_ml_composite": self.cavity_volume_ml_composite,
+            "hole_cylinder_volume_ml": self.hole_cylinder_volume_ml,
+            "composite_over_thin": self.composite_over_thin,
+            "model": self.model,
+            "profile": self.profile,
+            "profile_description": self.profile_description,
+            "peak_r_over_R": self.peak_r_over_R,
+            "R": s.R,
+            "R_in": s.R_in,
+            "rin": s.rin,
+            "h_s": s.h_s,
+            "h_f": s.h_f,
+            "h_c": s.h_c,
+            "theta": s.theta,
+            "nu": s.nu,
+            "strain": s.strain,
+            "E_f": s.E_f,
+            "E_s": s.E_s,
+            "warnings": list(self.warnings),
+            "validity": self.validity,
+        }
+
+
+def _scales(spec, model: str) -> float:
+    return float(cf.curvature_factor(model, spec.h_s, spec.h_f, spec.E_f, spec.E_s, spec.nu))
+
+
+def predict_profile(spec, profile: Profile, *, n_points: int = C.PROFILE_POINTS) -> Prediction:
+    """Like :func:`predict` with an explicit :class:`~moldgen.profiles.Profile`."""
+    x0 = spec.rin
+    h, e0, e1 = profile.segments(x0)
+    phi_h, height_h, vol_h = (float(v) for v in cf.functionals(x0, h, e0, e1, spec.nu))
+    x = np.linspace(x0, 1.0, n_points)
+    x[-1] = 1.0
+    u_h = cf.u_profile(x0, h, e0, e1, spec.nu, x)
+    R = spec.R
+    out: dict[str, Any] = {}
+    for model in MODELS:
+        c = _scales(spec, model)
+        out[f"phi_deg_{model}"] = math.degrees(c * R * phi_h)
+        out[f"dome_height_mm_{model}"] = c * R * R * height_h
+        out[f"cavity_volume_ml_{model}"] = c * R ** 4 * vol_h / 1000.0
+        u = c * R * R * u_h
+        u.setflags(write=False)
+        out[f"u_z_mm_{model}"] = u
+    warnings = list(profile.warnings)
+    phi_rep = math.radians(abs(out[f"phi_deg_{spec.model}"]))
+    if phi_rep > C.SMALL_SLOPE_WARN_RAD:
+        warnings.append(
+            f"rim slope {math.degrees(phi_rep):.1f} deg exceeds ~"
+            f"{math.degrees(C.SMALL_SLOPE_WARN_RAD):.0f} deg: beyond the small-deflection range of "
+            "the linear plate model, treat the numbers as indicative")
+    if spec.model == "thin" and spec.h_f / spec.h_s > 0.1:
+        ratio = out["phi_deg_composite"] / out["phi_deg_thin"] if out["phi_deg_thin"] else 1.0
+        warnings.append(
+            f"thin-film model with h_f/h_s = {spec.h_f / spec.h_s:.3g} (assumes h_f << h_s): "
+            f"the composite model gives {ratio:.3g} x these values")
+    r = x * R
+    r.setflags(write=False)
+    return Prediction(
+        spec=spec, model=spec.model, profile=spec.profile,
+        profile_description=profile.description, peak_r_over_R=profile.peak_r_over_R,
+        r_mm=r, warnings=tuple(warnings), **out)
+
+
+def predict(spec, *, n_points: int = C.PROFILE_POINTS) -> Prediction:
+    """Predict phi, dome height, cavity volume and u_z(r) of ``spec`` (closed form, both models).
+
+    Raises :class:`~moldgen.errors.ProfileError` for an unusable profile.
+    """
+    return predict_profile(spec, profile_for_spec(spec), n_points=n_points)

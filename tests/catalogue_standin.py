@@ -1,0 +1,65 @@
+"""A stand-in for ``moldgen.build.build_design`` used by the catalogue's orchestration tests.
+
+It writes small deterministic files and returns a report of the real one's shape, so tests of
+ids, skipping, failure isolation and crash safety need no CSG. Importable by spawned workers
+(multiprocessing passes ``sys.path`` on). Environment knobs (read in the worker):
+
+* ``STANDIN_CALLS``: a file; each call appends the design id (counts builds across processes).
+* ``STANDIN_FAIL_THETA``: raise for designs with this theta.
+* ``STANDIN_CRASH_THETA``: ``os._exit`` the worker process for this theta (a hard crash).
+* ``STANDIN_SLEEP``: seconds to sleep per design (so a test can kill a run part-way).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from pathlib import Path
+
+import moldgen
+
+
+def build_design(spec, out_dir, parts=None, formats=("stl", "3mf"), force=False):
+    out = Path(out_dir)
+    did = spec.digest(moldgen.__version__)
+    calls = os.environ.get("STANDIN_CALLS")
+    if calls:
+        with open(calls, "a") as fh:
+            fh.write(did + "\n")
+    if os.environ.get("STANDIN_FAIL_THETA") not in (None, "") and \
+            float(os.environ["STANDIN_FAIL_THETA"]) == spec.theta:
+        raise ValueError(f"stand-in failure at theta={spec.theta:g}")
+    if os.environ.get("STANDIN_CRASH_THETA") not in (None, "") and \
+            float(os.environ["STANDIN_CRASH_THETA"]) == spec.theta:
+        os._exit(7)
+    delay = float(os.environ.get("STANDIN_SLEEP") or 0)
+    names = list(parts or (["top_mould", "bottom_mould"] + (["assistor"] if spec.n_assistors else [])))
+    report_parts = {}
+    for i, name in enumerate(names):
+        for fmt in formats:
+            body = f"{name} {fmt} {did}\n".encode() * 200
+            (out / f"{name}.{fmt}").write_bytes(body)
+            if delay:
+                time.sleep(delay / (len(names) * len(formats)))
+        data = (out / f"{name}.{formats[0]}").read_bytes()
+        report_parts[name] = {"file": f"{name}.{formats[0]}", "triangles": 100 * (i + 1),
+                              "volume_mm3": 1000.0 + i, "bbox_mm": [1, 1, 1],
+                              "sha256": hashlib.sha256(data).hexdigest()}
+    phi = 10.0 + 2.0 * spec.theta + 5 * spec.rin
+    report = {
+        "spec": spec.to_dict(),
+        "prediction": {"phi_deg_thin": phi, "phi_deg_composite": 0.9 * phi,
+                       "dome_height_mm": spec.R / 5, "cavity_volume_ml": spec.R / 2 + spec.theta,
+                       "r_mm": [spec.R * k / 10 for k in range(11)],
+                       "u_z_mm": [spec.R / 5 * (1 - (k / 10) ** 2) for k in range(11)]},
+        "channel": {"volume_ml": 3.5},
+        "parts": report_parts,
+        "silicone": {"top": {"volume_ml": 20.0, "mass_g": 21.4}, "bottom": {"volume_ml": 5.0, "mass_g": 5.35}},
+        "spec_digest": did,
+        "tool_version": moldgen.__version__,
+        "up_to_date": False,
+    }
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    return report

@@ -1,0 +1,65 @@
+"""The catalogue over the real pipeline (moldgen.build.build_design): small grids by default,
+the acceptance's 24-design kill -9 scenario as a slow test."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from moldgen import catalogue as cat
+from moldgen import preview as pv
+from moldgen.model import predict
+
+from test_catalogue import _env, _kill9_scenario
+
+FAST = {"tolerance": "0.5"}  # coarse tessellation: these tests are about orchestration
+
+
+def test_real_build_rows_previews_and_skip(tmp_path, monkeypatch):
+    root = tmp_path / "cat"
+    grid = cat.parse_grid({"theta": "-1.5,3", "rin": "0.5", "R": "28,38", **FAST})
+    r = cat.run_catalogue(cat.expand(grid), root, grid=grid, parts=["top"], formats=["stl"],
+                          jobs=2)
+    by_r = {row["spec"]["R"]: row for row in r.rows if row["spec"]["theta"] == -1.5}
+    # R = 28 with rin = 0.5 leaves under one spiral turn: recorded, the others built
+    assert r.failed == 2 and r.built == 2
+    assert "turn" in by_r[28.0]["error"]
+    row = by_r[38.0]
+    spec = cat.expand(cat.parse_grid({"theta": "-1.5", "rin": "0.5", "R": "38", **FAST}))[0].spec
+    p = predict(spec)
+    assert row["phi_thin_deg"] == pytest.approx(p.phi_deg_thin)
+    assert row["phi_composite_deg"] == pytest.approx(p.phi_deg_composite)
+    assert row["cavity_volume_ml"] == pytest.approx(p.cavity_volume_ml)
+    report = json.loads((root / row["id"] / "report.json").read_text())
+    assert row["channel_volume_ml"] == pytest.approx(report["channel"]["volume_ml"])
+    assert row["silicone_mass_g"] == pytest.approx(report["silicone"]["total"]["mass_g"])
+    assert row["triangles"] == report["parts"]["top_mould"]["triangles"] > 0
+    assert row["parts"] == ["top_mould"]
+    for f in row["files"]:
+        assert (root / row["id"] / f).is_file()
+    assert {pv.LAYOUT_SVG, pv.PROFILE_SVG, "report.json"} <= set(row["files"])
+    assert report["files"]  # the build's own sha256s agree with the catalogue's manifest
+    for name, sha in report["files"].items():
+        assert row["manifest"][name] == sha
+
+    # re-run: checked and skipped; building anything now would fail the design
+    def no_csg(*a, **k):
+        raise AssertionError("rebuilt an up-to-date design")
+
+    monkeypatch.setattr("moldgen.build.build_design", no_csg)
+    r2 = cat.run_catalogue(cat.expand(grid), root, grid=grid, parts=["top_mould"],
+                           formats=["stl"], jobs=1)
+    assert r2.skipped == 2 and r2.built == 0
+    for x in r2.rows:  # failures are not cached: they were tried again, the rest was not
+        assert (x["status"] == "failed") == ("rebuilt" in (x.get("error") or ""))
+
+
+@pytest.mark.slow
+def test_kill9_24_real_designs(tmp_path):
+    """The acceptance: 24 designs, kill -9 part-way, re-run: 24 complete and checked."""
+    grid = ["--theta", "-1.5:3:1.5", "--rin", "0,0.25,0.5", "--R", "30,38"]
+    _kill9_scenario(tmp_path / "cat", grid, 24, [], _env(), min_done=4, timeout=600)
+    doc = json.loads((tmp_path / "cat" / "index.json").read_text())
+    assert all(math.isfinite(d["phi_composite_deg"]) for d in doc["designs"])

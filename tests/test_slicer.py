@@ -1,0 +1,169 @@
+"""Real-slicer tests: CuraEngine with Ultimaker's own Ultimaker 2+ definition (issue 4).
+
+CuraEngine exits 0 on open and oversized meshes, so every test here checks the G-code itself
+(moldgen.slicer.scan_gcode). The tests that run the engine skip only when it or the definitions
+are not installed (.ci/setup.d/cura.sh installs both), with the reason printed (``-ra``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import pytest
+
+from moldgen import constants as C
+from moldgen import slicer as S
+from moldgen.errors import SlicerError
+
+VOLUME = C.ULTIMAKER2P_BUILD_MM
+
+
+@pytest.fixture(scope="session")
+def cura() -> S.Slicer:
+    ok, why = S.slicer_available()
+    if not ok:
+        pytest.skip(f"CuraEngine / Ultimaker 2+ definitions not installed: {why}")
+    return S.find_slicer()
+
+
+def _box(path: Path, extents, translate=(0.0, 0.0, 0.0)) -> Path:
+    import trimesh
+
+    m = trimesh.creation.box(extents)
+    m.apply_translation(translate)
+    m.export(path)
+    return path
+
+
+def _assert_inside(res: S.SliceResult):
+    assert res.layers > 0 and res.extrusion_moves > 0
+    for lo, hi, v in zip(res.bbox_min, res.bbox_max, VOLUME):
+        assert -C.GCODE_VOLUME_EPS_MM <= lo <= hi <= v + C.GCODE_VOLUME_EPS_MM
+
+
+# --- the G-code scanner alone (no engine) ---------------------------------------------------
+
+def test_scan_gcode_tracks_modes_and_volume(tmp_path):
+    g = tmp_path / "t.gcode"
+    g.write_text("\n".join([
+        ";FLAVOR:UltiGCode", "M82", "G28", "G1 F200 E3",  # prime at an unknown position
+        "G92 E0", ";LAYER:0", "G0 X10 Y10 Z0.3", "G1 X20 Y10 E1.0", "G1 X20 Y20 E0.5",  # retract
+        "G1 X30 Y20 E2.0 ; comment", ";LAYER:1", "G0 X10 Y10 Z0.4",  # travel only layer
+        ";LAYER:2", "M83", "G1 X15 Y10 Z0.5 E0.2", "G91", "G1 X300 E0.1",  # relative: to X315
+        "G90", "G1 X-0.0005 Y10 E0.1",  # within round-off of the edge
+    ]) + "\n")
+    st = S.scan_gcode(g)
+    assert st.layer_markers == 3
+    assert st.layers == 2  # layer 1 has no extrusion
+    assert st.extrusion_moves == 5
+    assert st.outside == 2  # the move to X315 and the one back from it
+    assert st.first_outside[0].startswith("line 17: X315")
+    assert st.bbox_max[0] == pytest.approx(315.0)
+    assert st.bbox_min[0] == pytest.approx(-0.0005)
+
+
+def test_parse_stderr_and_errors():
+    log = ("[WARNING] x\nLayer count: 98\nPrint time (s): 1505\nPrint time (hr|min|s): 0h\n"
+           "Filament (mm^3): 2565\n")
+    assert S.parse_stderr(log) == {"layer_count": 98, "print_time_s": 1505.0,
+                                   "filament_mm3": 2565.0}
+    assert S.stderr_errors(log) == []
+    assert S.stderr_errors("[ERROR] Couldn't find definition file\n")
+    with pytest.raises(SlicerError, match="Filament"):
+        S.parse_stderr("Layer count: 1\nPrint time (s): 1\n")
+
+
+def test_filament_conversions():
+    area = math.pi * C.UM2P_FILAMENT_DIAMETER_MM ** 2 / 4
+    assert S.filament_length_m(area * 1000.0) == pytest.approx(1.0)
+    assert S.filament_mass_g(1000.0) == pytest.approx(C.PLA_DENSITY_G_CM3)
+
+
+def test_missing_definitions_are_reported(tmp_path, monkeypatch):
+    fake = tmp_path / "CuraEngine"
+    fake.write_text("#!/bin/sh\nexit 0\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv(S.ENGINE_ENV, str(fake))
+    monkeypatch.setenv(S.DEFINITIONS_ENV, str(tmp_path))
+    with pytest.raises(SlicerError, match="definitions not found.*ultimaker2_plus.def.json"):
+        S.find_slicer()
+    monkeypatch.setenv(S.ENGINE_ENV, str(tmp_path / "no-such-engine"))
+    with pytest.raises(SlicerError, match="CuraEngine not found"):
+        S.find_slicer()
+    ok, why = S.slicer_available()
+    assert not ok and "CuraEngine" in why
+
+
+# --- the engine on simple meshes ------------------------------------------------------------
+
+def test_box_slices_inside_the_volume(cura, tmp_path):
+    res = S.slice_stl(_box(tmp_path / "box.stl", (20, 20, 10), (500, -40, 7)),
+                      tmp_path / "box.gcode")
+    _assert_inside(res)
+    assert res.layers == res.layer_count_reported  # the G-code agrees with the log here
+    assert res.layers == pytest.approx(10 / 0.1, abs=3)  # fdmprinter's 0.1 mm layers
+    assert 0 < res.print_time_s < 3600
+    # 20 % infill + shells of a 4 cm^3 box: between the shells alone and solid
+    assert 1000 < res.filament_mm3 < 4000 * 1.1
+    assert res.filament_m == pytest.approx(S.filament_length_m(res.filament_mm3))
+    assert res.filament_g == pytest.approx(res.filament_mm3 / 1000 * C.PLA_DENSITY_G_CM3)
+    # centre_object: the box lands in the middle of the bed whatever its STL position
+    cx = (res.bbox_min[0] + res.bbox_max[0]) / 2
+    assert cx == pytest.approx(VOLUME[0] / 2, abs=1.0)
+    assert Path(res.gcode).is_file()
+
+
+def test_oversized_box_is_detected(cura, tmp_path):
+    with pytest.raises(SlicerError, match=r"leave the 223 x 223 x 205 mm build volume"):
+        S.slice_stl(_box(tmp_path / "wide.stl", (300, 20, 2)))
+
+
+def test_too_tall_box_is_detected(cura, tmp_path):
+    with pytest.raises(SlicerError, match=r"extrusion moves leave.*Z20[5-9]"):
+        S.slice_stl(_box(tmp_path / "tall.stl", (6, 6, 210)), settings={"layer_height": 0.3,
+                                                                       "layer_height_0": 0.3})
+
+
+def test_broken_mesh_is_detected(cura, tmp_path):
+    import numpy as np
+    import trimesh
+
+    m = trimesh.creation.box((20, 20, 10))
+    m.update_faces(np.arange(len(m.faces))[2:])  # one face of the cube removed
+    m.export(tmp_path / "open.stl")
+    with pytest.raises(SlicerError, match="no extruding layer.*not closed"):
+        S.slice_stl(tmp_path / "open.stl")
+
+
+def test_garbage_file_is_detected(cura, tmp_path):
+    bad = tmp_path / "bad.stl"
+    bad.write_text("this is not an STL\n")
+    with pytest.raises(SlicerError):
+        S.slice_stl(bad)
+    with pytest.raises(SlicerError, match="does not exist"):
+        S.slice_stl(tmp_path / "missing.stl")
+
+
+def test_engine_without_its_search_path_is_refused(cura, tmp_path):
+    # CuraEngine still exits 0 and writes G-code when it cannot load the extruder definitions;
+    # its [ERROR] lines must make the slice fail.
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    broken = S.Slicer(engine=cura.engine, definitions=cura.definitions, extruders=empty)
+    with pytest.raises(SlicerError, match=r"\[ERROR\]"):
+        S.slice_stl(_box(tmp_path / "b.stl", (10, 10, 5)), slicer=broken)
+
+
+def test_slice_many_in_parallel(cura, tmp_path):
+    parts = {f"b{i}": _box(tmp_path / f"b{i}.stl", (10 + i, 10, 3)) for i in range(3)}
+    res = S.slice_many(parts, jobs=2)
+    assert list(res) == list(parts)
+    for r in res.values():
+        _assert_inside(r)
+    parts["open"] = tmp_path / "missing.stl"
+    with pytest.raises(SlicerError, match="part 'open'"):
+        S.slice_many(parts, jobs=2)
+    out = S.slice_many(parts, jobs=2, raise_on_error=False)
+    assert isinstance(out["open"], SlicerError) and isinstance(out["b0"], S.SliceResult)
