@@ -91,10 +91,10 @@ def normalize_formats(formats: Iterable[str] | str | None) -> list[str]:
 
 
 # --- up to date -----------------------------------------------------------------------------
-def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: list[str]
-                      ) -> dict | None:
-    """The existing report if it was built from the same spec digest, parts and formats and
-    every file it lists still has its recorded sha256; else None."""
+def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: list[str],
+                      name: str | None = None) -> dict | None:
+    """The existing report if it was built from the same spec digest (and design name: it names
+    the files), parts and formats, and every file it lists still has its recorded sha256."""
     from moldgen import export
 
     path = out_dir / REPORT_NAME
@@ -107,6 +107,10 @@ def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: lis
     if not isinstance(rep, dict) or rep.get("spec_digest") != digest:
         return None
     if rep.get("parts_requested") != parts or rep.get("formats") != formats:
+        return None
+    if name is not None and rep.get("name") != name:
+        return None
+    if "casting" not in rep:  # built before the casting sheet existed (issue 4)
         return None
     files = rep.get("files")
     if not isinstance(files, dict) or not files:
@@ -158,7 +162,7 @@ def build_design(spec: DesignSpec | Mapping[str, Any], out_dir: str | Path,
     out = Path(out_dir)
     digest = spec.digest(moldgen.__version__)
     if not force:
-        rep = up_to_date_report(out, digest, parts, formats)
+        rep = up_to_date_report(out, digest, parts, formats, spec.name)
         if rep is not None:
             rep["up_to_date"] = True
             return rep
@@ -178,6 +182,11 @@ def build_design(spec: DesignSpec | Mapping[str, Any], out_dir: str | Path,
         t0 = time.perf_counter()
         built[p] = _BUILDERS[p](spec, lay)
         built[p]["build_s"] = time.perf_counter() - t0
+    for p in ("top", "bottom"):
+        if p in built and abs(built[p]["cast_mm3"] / built[p]["analytic_cast_mm3"] - 1.0) \
+                > C.VOLUME_RTOL:
+            warnings.append(f"{PART_KEYS[p]}: cast volume differs from the analytic value by more "
+                            f"than {C.VOLUME_RTOL:.1%} (coarse --tolerance?)")
     report = _report(spec, lay, parts, formats, built, prediction, warnings)
     _write(out, spec, report, parts, formats, built, t_start)
     return report
@@ -384,6 +393,11 @@ def _write(out: Path, spec, report: dict, parts, formats, built, t_start: float)
         payload[names["3mf"]] = data
         report["3mf"] = {"file": names["3mf"], "objects": [n for n, _ in objects],
                          "unit": "millimeter"}
+    # Casting sheet (issue 4): Markdown beside the files, and the report's "casting" key.
+    from moldgen.casting import casting_from_report
+
+    sheet, sheet_md, report["casting"] = casting_from_report(spec, report)
+    payload[sheet] = sheet_md.encode()
     files = {name: export.sha256_bytes(data) for name, data in payload.items()}
     for p in parts:
         entry = report["parts"][PART_KEYS[p]]

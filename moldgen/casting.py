@@ -211,3 +211,36 @@ def _markdown(d: Mapping[str, Any]) -> str:
     if len(d["warnings"]) > 1:
         lines += ["", "## Other warnings", ""] + [f"- {w}" for w in d["warnings"][1:]]
     return "\n".join(lines) + "\n"
+
+
+def sheet_name(design: str) -> str:
+    """File name of a design's casting sheet (beside its STL/3MF files)."""
+    return f"{design}-casting.md"
+
+
+def volumes_from_report(report: Mapping[str, Any]) -> dict[str, float]:
+    """Silicone volume per layer, mm^3, from a build report.
+
+    Prefers the volumes measured on the built moulds (``parts.<mould>.cast_volume_ml``: the
+    cavity, i.e. envelope minus mould); a layer whose mould was not built falls back to the
+    report's analytic ``silicone`` section.
+    """
+    parts = report.get("parts") or {}
+    sil = report.get("silicone") or {}
+    out = {}
+    for layer, key in (("top", "top_mould"), ("bottom", "bottom_mould")):
+        ml = (parts.get(key) or {}).get("cast_volume_ml")
+        if ml is None:
+            ml = (sil.get(layer) or {}).get("volume_ml")
+        if ml is None:
+            raise MoldgenError(f"casting sheet: the report has no silicone volume for the "
+                               f"{layer} layer")
+        out[layer] = float(ml) * 1000.0
+    return out
+
+
+def casting_from_report(spec: Any, report: Mapping[str, Any]) -> tuple[str, str, dict[str, Any]]:
+    """(file name, Markdown, dict) of the casting sheet for a build report."""
+    md, data = casting_sheet(spec, volumes_from_report(report), name=report.get("name"))
+    data["file"] = sheet_name(data["design"])
+    return data["file"], md, data

@@ -607,8 +607,17 @@ def _commit(work: Path, dest: Path, old: Path) -> None:
     """Rename the complete ``work`` dir to ``dest``; an existing ``dest`` (out of date) is moved
     aside into the temp area first, so ``dest`` is at every instant absent or whole."""
     if dest.exists():
-        os.rename(dest, old)
-    os.rename(work, dest)
+        try:
+            os.rename(dest, old)
+        except FileNotFoundError:  # another builder of this design moved it first
+            pass
+    try:
+        os.rename(work, dest)
+    except OSError:
+        # Two builders of one design (a Dask worker of a killed client and a re-run): the
+        # other committed in between; its directory is as complete as ours, keep it.
+        if not (dest / DESIGN_FILE).is_file():
+            raise
 
 
 def _error_text(exc: BaseException) -> str:

@@ -99,30 +99,20 @@ def load_objects(path: str | os.PathLike) -> list[tuple[str, Any]]:
 # --- checks this module adds ----------------------------------------------------------------
 
 def winding_defects(mesh: Any) -> list[str]:
-    """Inconsistent winding (an edge traversed twice the same way) and inside-out orientation."""
-    import numpy as np
+    """Inconsistent winding (an edge traversed twice the same way) and inside-out orientation,
+    from moldgen.checks' edge report and signed volume."""
+    from moldgen import checks
 
-    out = []
     if len(mesh.faces) == 0:
-        return out
-    edges = np.sort(mesh.edges, axis=1)
-    directed = mesh.edges
-    # an interior edge shared by two faces must be traversed once each way
-    key = edges[:, 0].astype(np.int64) * (int(edges.max()) + 1) + edges[:, 1]
-    order = np.argsort(key, kind="stable")
-    k = key[order]
-    same = np.flatnonzero(k[1:] == k[:-1])
-    if len(same):
-        a, b = order[same], order[same + 1]
-        bad = int(np.count_nonzero(np.all(directed[a] == directed[b], axis=1)))
-        if bad:
-            out.append(f"inconsistent winding: {bad} edges have both neighbouring triangles "
-                       "facing opposite ways (flipped triangles)")
-    if not out:
-        vol = float(mesh.volume)  # signed: negative when the normals point inward
-        if vol < 0:
-            out.append(f"inside out: the triangles face inward (signed volume {vol:.1f} mm^3)")
-    return out
+        return []
+    bad = checks.edge_report(mesh.faces)["misoriented_edges"]
+    if bad:
+        return [f"inconsistent winding: {bad} edges used twice in the same direction "
+                "(flipped triangles)"]
+    vol = checks.signed_volume(mesh.vertices, mesh.faces)
+    if vol < 0:
+        return [f"inside out: the triangles face inward (signed volume {vol:.1f} mm^3)"]
+    return []
 
 
 def thickness_samples(mesh: Any, limit: float = C.MIN_MOULD_WALL_MM, *,

@@ -361,6 +361,12 @@ _JS = r"""
       rows.forEach(function(r){body.appendChild(r);});
     });
   });
+  // index.html#sort=KEY or #sort=KEY:desc sorts on load (links to a sorted view; tests)
+  var m = /sort=([\w-]+)(:desc)?/.exec(window.location.hash || '');
+  if (m) {
+    var th = table.tHead.querySelector("th[data-key='" + m[1] + "']");
+    if (th) { th.click(); if (m[2]) th.click(); }
+  }
   function report(){
     var imgs = document.querySelectorAll('img');
     var ok = 0;
@@ -446,11 +452,12 @@ def index_html(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[An
     """The catalogue page (paths relative to the catalogue root)."""
     varying = _varying(rows, grid)
     head = ["<th class='nosort'>layout</th>", "<th class='nosort'>dome profile</th>",
-            "<th class='text'>id</th>", "<th class='text'>name</th>"]
-    head += [f"<th>{_esc(_FIELD_LABEL.get(k, k))}</th>" for k in varying]
-    head += [f"<th>{_esc(h)}</th>" for h, _, _ in _RESULT_COLS]
-    head += ["<th class='text'>files</th>", "<th class='text'>status</th>",
-             "<th class='text'>error</th>"]
+            "<th class='text' data-key='id'>id</th>", "<th class='text' data-key='name'>name</th>"]
+    head += [f"<th data-key='{_esc(k)}'>{_esc(_FIELD_LABEL.get(k, k))}</th>" for k in varying]
+    head += [f"<th data-key='{key}'>{_esc(h)}</th>" for h, key, _ in _RESULT_COLS]
+    head += ["<th class='text' data-key='files'>files</th>",
+             "<th class='text' data-key='status'>status</th>",
+             "<th class='text' data-key='error'>error</th>"]
     body = []
     for r in rows:
         did = str(r["id"])
@@ -473,7 +480,8 @@ def index_html(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[An
             cells.append(f"<td data-v='{_esc(v)}'>{_esc('' if v is None else f'{v:g}' if isinstance(v, float) else v)}</td>")
         for _, key, fmt in _RESULT_COLS:
             v = r.get(key)
-            cells.append(f"<td data-v='{_esc('' if v is None else v)}'>{_esc(_fmt(v, fmt))}</td>")
+            cells.append(f"<td data-col='{key}' data-v='{_esc('' if v is None else v)}'>"
+                         f"{_esc(_fmt(v, fmt))}</td>")
         files = r.get("files") or []
         if files:
             links = "".join(f"<a href='{_esc(did)}/{_esc(f)}'>{_esc(f)}</a>" for f in files)

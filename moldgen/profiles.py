@@ -189,8 +189,8 @@ def peak_position(theta: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
 def theta_warning(theta: float, rho: float) -> str:
     lo, hi = C.CALIBRATED_THETA_RANGE_DEG
     return (f"theta = {theta:g} deg is outside the calibrated range [{lo:g}, {hi:g}] deg of the "
-            f"paper's strain fits: peak position extrapolated linearly (r/R peak at "
-            f"{rho:g} of the layer, clamped to [0, 1])")
+            f"paper's strain fits: peak position extrapolated linearly and clamped to the layer "
+            f"(peak at {rho:.4g} of the way from the inner edge to the rim)")
 
 
 def calibrated(theta: float, strain: float, rin: float = 0.0) -> Profile:

@@ -19,7 +19,6 @@ import pytest
 import moldgen
 from moldgen import catalogue as cat
 from moldgen.errors import SpecError
-from moldgen.spec import DesignSpec
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent

@@ -94,3 +94,18 @@ def test_rows_and_images_render_in_chromium(page, tmp_path):
     w, h, distinct = _png_stats(png)
     assert (w, h) == (1400, 1000)
     assert distinct > 50, "the screenshot is blank"
+
+
+@pytest.mark.parametrize("order", ["", ":desc"])
+def test_table_sorts_in_chromium(page, tmp_path, order):
+    """``#sort=KEY`` clicks that column's header on load: the inline sort runs in the browser."""
+    exe = _chromium()
+    url = (page / "index.html").as_uri() + f"#sort=phi_composite_deg{order}"
+    out = _browser(exe, tmp_path, "--dump-dom", url)
+    assert out.returncode == 0, out.stderr[-2000:]
+    body = out.stdout.split("<tbody>", 1)[1].split("</tbody>", 1)[0]
+    phis = [float(v) for v in
+            re.findall(r'<td data-col="phi_composite_deg" data-v="([^"]+)"', body)]
+    assert len(phis) == 4  # the failed row has no value
+    assert phis == sorted(phis, reverse=bool(order))
+    assert phis != sorted(phis, reverse=not order)  # really reordered (values differ)

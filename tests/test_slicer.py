@@ -167,3 +167,63 @@ def test_slice_many_in_parallel(cura, tmp_path):
         S.slice_many(parts, jobs=2)
     out = S.slice_many(parts, jobs=2, raise_on_error=False)
     assert isinstance(out["open"], SlicerError) and isinstance(out["b0"], S.SliceResult)
+
+
+# --- every part of every template -------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def templates(tmp_path_factory):
+    from template_builds import build_templates
+
+    return build_templates(str(tmp_path_factory.getbasetemp() / "templates"))
+
+
+def test_every_template_part_slices_inside_the_volume(cura, templates, capsys):
+    """The acceptance test of issue 4: each part's STL, each part as stored in the design's
+    3MF, and each one-plate STL, sliced by CuraEngine with the Ultimaker 2+ definition."""
+    from moldgen import printprep
+
+    jobs: dict[str, Path] = {}
+    for name, (out_dir, report) in templates.items():
+        for key, entry in report["parts"].items():
+            assert entry["file"].endswith(".stl")
+            jobs[f"{name}/{key}"] = out_dir / entry["file"]
+        jobs[f"{name}/plate"] = out_dir / printprep.plate_names(name)["stl"]
+        # the 3MF copy of each part is the same mesh as its STL (so it slices the same)
+        from_stl = printprep.part_meshes(report, out_dir)
+        from_3mf = printprep.part_meshes(
+            {**report, "parts": {k: {**e, "file": report["3mf"]["file"]}
+                                 for k, e in report["parts"].items()}}, out_dir)
+        for key in from_stl:
+            assert from_stl[key][1].shape == from_3mf[key][1].shape, (name, key)
+    assert all(p.suffix == ".stl" and p.is_file() for p in jobs.values())
+    assert len(jobs) == 3 + 2 + 3 + 3  # swimmer 3 parts, adhesion 2, gripper 3, + 3 plates
+    results = S.slice_many(jobs, jobs=os.cpu_count() or 1)  # raises naming any failed part
+    with capsys.disabled():
+        print("\nCuraEngine, Ultimaker 2+ definition:")
+        for job, r in results.items():
+            _assert_inside(r)
+            print(f"  {job:<22} {r.layers:4d} layers  {r.print_time_s / 3600:5.2f} h  "
+                  f"{r.filament_mm3 / 1000:6.2f} cm^3  {r.filament_m:5.2f} m  "
+                  f"{r.filament_g:5.1f} g  (sliced in {r.wall_s:.1f} s)")
+
+
+def test_build_slice_adds_estimates(cura, templates):
+    from moldgen import printprep
+
+    out_dir, report = templates["adhesion"]
+    report = dict(report, parts={k: dict(v) for k, v in report["parts"].items()})
+    summary = printprep.slice_parts(report, out_dir)
+    for key, entry in report["parts"].items():
+        est = entry["slice"]
+        assert est["print_time_s"] > 0 and est["filament_m"] > 0 and est["filament_g"] > 0
+        assert est["layers"] > 0 and est["sha256"] == entry["sha256"]
+    t = summary["total"]
+    assert t["print_time_s"] == pytest.approx(
+        sum(e["slice"]["print_time_s"] * e.get("count", 1) for e in report["parts"].values()))
+    lines = printprep.summary_lines(report)
+    assert any("top_mould" in ln and " h " in ln and " m / " in ln for ln in lines)
+    # unchanged parts are not sliced again
+    before = {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()}
+    printprep.slice_parts(report, out_dir)
+    assert {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()} == before

@@ -24,7 +24,13 @@ from moldgen.cli.options import design_options, fabrication_options, spec_from_o
 @click.option("--out", "out", type=click.Path(file_okay=False), default=None,
               help="Output directory [out/<design-name>/].")
 @click.option("--force", is_flag=True, help="Rebuild even if the output is up to date.")
-def build(parts, formats, out, force, **kwargs) -> None:
+@click.option("--slice", "slice_", is_flag=True,
+              help="Slice every part with CuraEngine (Ultimaker 2+ definition) and add print "
+                   "time, filament length and mass to the report and the summary.")
+@click.option("--plate", is_flag=True,
+              help="Also write all parts (every copy) arranged on one 223 x 223 mm bed: "
+                   "<name>-plate.3mf and <name>-plate.stl.")
+def build(parts, formats, out, force, slice_=False, plate=False, **kwargs) -> None:
     """Build the moulds of one design and write slicer-ready files.
 
     \b
@@ -37,7 +43,17 @@ def build(parts, formats, out, force, **kwargs) -> None:
     spec = spec_from_options(kwargs)
     out_dir = Path(out) if out else Path("out") / spec.name
     report = build_design(spec, out_dir, parts=parts, formats=formats, force=force)
-    click.echo(summary(report, out_dir))
+    extra: list[str] = []
+    if slice_ or plate:  # issue 4: slicer estimates and one plate, added to the report
+        from moldgen import printprep
+
+        if plate:
+            printprep.write_plate(report, out_dir)
+        if slice_:
+            printprep.slice_parts(report, out_dir)
+        printprep.save_report(report, out_dir)
+        extra = printprep.summary_lines(report)
+    click.echo("\n".join([summary(report, out_dir), *extra]))
 
 
 def summary(report: dict, out_dir: Path) -> str:
@@ -55,6 +71,10 @@ def summary(report: dict, out_dir: Path) -> str:
     if report.get("3mf"):
         lines.append(f"  {'3mf':<13} {report['3mf']['file']}  "
                      f"({len(report['3mf']['objects'])} objects, mm)")
+    if report.get("casting"):
+        cs = report["casting"]
+        lines.append(f"  {'casting':<13} {cs['file']}  (mix {cs['total_mix_g']:.1f} g Ecoflex "
+                     f"00-50: {cs['total_part_a_g']:.2f} g A + {cs['total_part_b_g']:.2f} g B)")
     lines.append(f"  {'report':<13} report.json")
     pred = report.get("prediction") or {}
     if pred:

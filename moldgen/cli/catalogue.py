@@ -53,21 +53,29 @@ class _Progress:
         s = int(round(rate * (self.total - done)))
         return f"{s // 60}:{s % 60:02d}"
 
+    def _bar(self, done: int, total: int, eta: str) -> None:
+        c = self.counts
+        width = 28
+        fill = int(width * done / max(total, 1))
+        self.stream.write(f"\r  [{'#' * fill}{'-' * (width - fill)}] {done}/{total}  "
+                          f"built {c['built']} skipped {c['skipped']} failed {c['failed']}  "
+                          f"ETA {eta} ")
+        if done == total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+    def start(self) -> None:
+        if self.tty and self.total:
+            self._bar(0, self.total, "--:--")
+
     def __call__(self, row: dict, done: int, total: int) -> None:
         status = row["status"]
         self.counts[status] = self.counts.get(status, 0) + 1
         if status != "skipped" and self.t_first is None:
             self.t_first = self.t0  # work started with the run
         eta = self._eta(done)
-        c = self.counts
         if self.tty:
-            width = 28
-            fill = int(width * done / max(total, 1))
-            self.stream.write(f"\r  [{'#' * fill}{'-' * (width - fill)}] {done}/{total}  "
-                              f"built {c['built']} skipped {c['skipped']} failed {c['failed']}  "
-                              f"ETA {eta} ")
-            if done == total:
-                self.stream.write("\n")
+            self._bar(done, total, eta)
         else:
             msg = f"[{done}/{total}] {row['id']} {status}"
             if row.get("error"):
@@ -135,6 +143,7 @@ def catalogue(template, config, parts, formats, out, jobs, scheduler, force, no_
     where = f"Dask scheduler {scheduler}" if scheduler else f"jobs {jobs or os.cpu_count()}"
     click.echo(f"catalogue: {n} design{'s' if n != 1 else ''} into {root} ({where})", err=True)
     progress = _Progress(n)
+    progress.start()
     result = cat.run_catalogue(designs, root, parts=parts_l, formats=formats_l, jobs=jobs,
                                scheduler=scheduler, force=force, preview=not no_preview,
                                grid=grid, progress=progress,

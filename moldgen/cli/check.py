@@ -22,15 +22,26 @@ def check(ctx: click.Context, files: tuple[str, ...], as_json: bool, no_thicknes
     223 x 223 x 205 mm build volume. Warnings (exit 0): several bodies in one object,
     walls thinner than 3 x 0.4 mm (sampled estimate).
     """
+    from moldgen.errors import MoldgenError
     from moldgen.filecheck import check_file, format_report
 
-    reports = [check_file(f, thickness=not no_thickness) for f in files]
+    if len(files) == 1:  # one file: an unreadable one is the command's error (no traceback)
+        reports, unreadable = [check_file(files[0], thickness=not no_thickness)], []
+    else:  # several: report the unreadable ones and go on with the rest
+        reports, unreadable = [], []
+        for f in files:
+            try:
+                reports.append(check_file(f, thickness=not no_thickness))
+            except MoldgenError as exc:
+                unreadable.append(str(exc))
     if as_json:
         click.echo(json.dumps([r.to_dict() for r in reports], indent=2))
     else:
         click.echo("\n".join(format_report(r) for r in reports))
     bad = [r for r in reports if not r.ok]
-    if bad:
-        for r in bad:
-            click.echo(f"{r.path}: " + "; ".join(r.defects), err=True)
+    for r in bad:
+        click.echo(f"{r.path}: " + "; ".join(r.defects), err=True)
+    for msg in unreadable:
+        click.echo(f"Error: {msg}", err=True)
+    if bad or unreadable:
         ctx.exit(1)

@@ -6,7 +6,6 @@ relies on manifold3d's process-global circle resolution.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import manifold3d as m3d
@@ -86,11 +85,3 @@ def float32_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
     """Vertices rounded to float32 (what every STL holds), faces; exactly what is exported."""
     v, f = to_arrays(solid)
     return v.astype(np.float32), f
-
-
-def rotate_z(solid: Manifold, degrees: float) -> Manifold:
-    return solid.rotate((0.0, 0.0, degrees))
-
-
-def deg(rad: float) -> float:
-    return math.degrees(rad)

@@ -36,13 +36,13 @@ the band's exact area (see :mod:`moldgen.geometry.tessellation`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from moldgen import constants as C
 from moldgen.errors import SpecError
-from moldgen.geometry.tessellation import area_equal_factor, turn_step
+from moldgen.geometry.tessellation import turn_step
 
 #: Gauss-Legendre nodes for the analytic integrals (exact to ~1e-12 on these smooth integrands).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
@@ -79,7 +79,6 @@ class ChannelLayout:
     spiral_volume_simple: float = 0.0
     inlet_volume: float = 0.0
     inlet_angle_deg: float = 0.0
-    extras: dict = field(default_factory=dict, compare=False)
 
     # --- basic curves ---
     @property
@@ -264,7 +263,7 @@ def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayo
                         f"a roof >= {C.MIN_SILICONE_ROOF_MM:g} mm over the channel (h_s - h_max = "
                         f"{spec.h_s - h_max:.2f} mm; h_max = {h_max:.2f} mm)",
                         "reduce |--theta|, lower --hc or raise --hs")
-    top_w = w - 2.0 * max(h_max, port) * tan_draft
+    top_w = w - 2.0 * h_max * tan_draft  # the bend blends linearly: its ends bound it
     if top_w < C.MIN_CHANNEL_MM:
         raise SpecError("--draft", spec.draft,
                         f"a rib still >= {C.MIN_CHANNEL_MM:g} mm wide at its top ({top_w:.2f} mm)",
@@ -444,15 +443,17 @@ def _gauss(fn, a: float, b: float, pieces: int) -> float:
 
 
 def _spiral_volume(lay: ChannelLayout) -> tuple[float, float]:
-    """Exact band volume and the simple ``w integral h ds`` (both mm^3)."""
+    """Exact band volume and the simple ``integral (w h - h^2 tan(draft)) ds`` (mm^3): the
+    latter is ``w integral h ds`` without draft and leaves out the curvature term."""
     b = lay.b
 
     def integrand(phi, simple=False):
         p, _, nn, kappa = lay.spiral_frame(phi)
         r = lay.r_start + b * phi
         ds = np.sqrt(r * r + b * b)
-        if simple:
-            return lay.width * lay.height(r) * ds
+        if simple:  # w h, less the draft's two triangles h^2 tan(draft); no curvature term
+            h = lay.height(r)
+            return (lay.width * h - h * h * lay.tan_draft) * ds
         lam = np.zeros_like(phi)
         half = np.full_like(phi, lay.width / 2.0)
         u_in, u_out, h_in, h_out = _section_edges(lay, p, nn, lam, 2 * half)
@@ -492,11 +493,9 @@ def _port_volume(lay: ChannelLayout) -> float:
         return -qd + np.sqrt(qd * qd - (q * q).sum(1) + lay.R * lay.R)
 
     def zmax(u):
-        if td == 0.0:
-            return np.full_like(u, H)
         return np.minimum(H, (half - np.abs(u)) / td)
 
-    if td == 0.0:
+    if td * H < 1e-12:  # no (or a negligible) draft: a square section
         return _gauss(lambda u: length_inside(u) * H, -half, half, 8)
     k = half - H * td  # kink of the drafted section
     total = _gauss(lambda u: length_inside(u) * zmax(u), -k, k, 8)

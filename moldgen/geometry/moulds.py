@@ -16,6 +16,7 @@ cutter overshoots the face it opens, so no boolean works on coplanar faces. Ribs
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from moldgen import constants as C
@@ -75,16 +76,12 @@ def top_mould(spec, lay: ChannelLayout) -> MouldPart:
         solids.append(_core(spec, info["brim_z_mm"], part))
     mould = K.union(solids, part, "cup + rib + core")
     mould = K.snap(mould, part)
-    import math
-
     analytic = math.pi * (spec.R ** 2 - spec.R_in ** 2) * spec.h_s - lay.volume
     return MouldPart(mould, info, envelope, analytic)
 
 
 def bottom_mould(spec) -> MouldPart:
     """Open cup of depth h_f and radius R + bond_margin (and the annulus core)."""
-    import math
-
     part = "bottom_mould"
     radius = spec.R + spec.bond_margin
     cup, envelope, info = _cup(radius, spec.h_f, spec, part, spec.R_in)

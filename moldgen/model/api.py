@@ -81,9 +81,10 @@ class Prediction:
         return self.phi_deg_composite / self.phi_deg_thin if self.phi_deg_thin else float("nan")
 
     def to_dict(self) -> dict[str, Any]:
-        """Flat, JSON-ready: the outputs, the resolved inputs, warnings and the validity note."""
+        """Flat, JSON-ready: the outputs, the resolved inputs, warnings and the validity note.
+        Non-finite floats become None (strict JSON has no NaN)."""
         s = self.spec
-        return {
+        d = {
             "phi_deg": self.phi_deg,
             "phi_deg_thin": self.phi_deg_thin,
             "phi_deg_composite": self.phi_deg_composite,
@@ -113,6 +114,8 @@ class Prediction:
             "warnings": list(self.warnings),
             "validity": self.validity,
         }
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in d.items()}
 
 
 def _scales(spec, model: str) -> float:

@@ -56,56 +56,86 @@ def _solve_once(x0: float, h, e0, e1, nu: float, tol: float, n_init: int,
     n = len(h)
     a = x0 + np.concatenate(([0.0], np.cumsum(h)[:-1]))
     disk = x0 == 0.0
-    k = 4 * n
+    # state offsets: a disk's first segment has 5 unknowns (chi, M, e, u, V), see solve()
+    off = [0]
+    for i in range(n):
+        off.append(off[-1] + (5 if (i == 0 and disk) else 4))
+    k = off[-1]
 
     def fun(t, Y):
         out = np.empty_like(Y)
         for i in range(n):
-            psi, Q, u = Y[4 * i], Y[4 * i + 1], Y[4 * i + 2]
-            eps = e0[i] + (e1[i] - e0[i]) * t
+            j = off[i]
             x = a[i] + h[i] * t
             if i == 0 and disk:
-                # the 1/t parts are in S (x = h t): only the regular remainder here
-                out[0] = h[0] * eps
-                out[1] = -h[0] * (1.0 - nu) * eps
+                # chi = psi/x, M = M_r/D, e = eps; x = h t. Singular parts are in S:
+                #   chi' = (M + e - (1+nu) chi)/x,  M' = -(1-nu) chi',  e' = eps slope
+                out[j] = 0.0
+                out[j + 1] = 0.0
+                out[j + 2] = e1[0] - e0[0]
+                chi, u = Y[j], Y[j + 3]
+                out[j + 3] = -h[0] * x * chi                   # u' = -psi = -x chi
+                out[j + 4] = 2.0 * math.pi * h[0] * x * u
             else:
-                out[4 * i] = h[i] * ((Q - nu * psi) / x + eps)
-                out[4 * i + 1] = h[i] * (((1.0 - nu * nu) * psi + nu * Q) / x - (1.0 - nu) * eps)
-            out[4 * i + 2] = -h[i] * psi
-            out[4 * i + 3] = 2.0 * math.pi * h[i] * x * u
+                psi, Q, u = Y[j], Y[j + 1], Y[j + 2]
+                eps = e0[i] + (e1[i] - e0[i]) * t
+                out[j] = h[i] * ((Q - nu * psi) / x + eps)
+                out[j + 1] = h[i] * (((1.0 - nu * nu) * psi + nu * Q) / x - (1.0 - nu) * eps)
+                out[j + 2] = -h[i] * psi
+                out[j + 3] = 2.0 * math.pi * h[i] * x * u
         return out
+
+    def end_values(y, i, x):
+        """(psi, Q, u, V) of segment i from its state y at radius x."""
+        j = off[i]
+        if i == 0 and disk:
+            return np.array([x * y[j], x * y[j + 1], y[j + 3], y[j + 4]])
+        return y[j:j + 4]
 
     def bc(ya, yb):
         res = []
         for i in range(n - 1):
-            res.extend(yb[4 * i:4 * i + 4] - ya[4 * (i + 1):4 * (i + 1) + 4])
-        res.append(ya[1])                   # Q(x0) = 0 (free inner edge / regular centre)
-        res.append(yb[4 * (n - 1) + 1])     # Q(1) = 0  (free rim)
-        res.append(yb[4 * (n - 1) + 2])     # u(1) = 0
-        res.append(ya[3])                   # V(x0) = 0
+            xb = a[i] + h[i]
+            res.extend(end_values(yb, i, xb) - end_values(ya, i + 1, xb))
+        last_psi_q_u_v = end_values(yb, n - 1, 1.0)
+        if disk:
+            res.append(ya[2] - e0[0])                                # e(0) = eps(0)
+            res.append(ya[1] + ya[2] - (1.0 + nu) * ya[0])           # regular centre
+            res.append(ya[4])                                        # V(0) = 0
+        else:
+            res.append(ya[1])                                        # Q(x0) = 0: free edge
+            res.append(ya[3])                                        # V(x0) = 0
+        res.append(last_psi_q_u_v[1])                                # Q(1) = 0: free rim
+        res.append(last_psi_q_u_v[2])                                # u(1) = 0
         return np.array(res)
 
     S = None
     if disk:
         S = np.zeros((k, k))
-        S[0, 0], S[0, 1] = -nu, 1.0
-        S[1, 0], S[1, 1] = 1.0 - nu * nu, nu
+        S[0, :3] = [-(1.0 + nu), 1.0, 1.0]
+        S[1, :3] = [(1.0 - nu) * (1.0 + nu), -(1.0 - nu), -(1.0 - nu)]
     t = np.linspace(0.0, 1.0, n_init)
-    sol = solve_bvp(fun, bc, t, np.zeros((k, len(t))), S=S, tol=tol, bc_tol=tol,
-                    max_nodes=max_nodes)
+    y0 = np.zeros((k, len(t)))
+    sol = solve_bvp(fun, bc, t, y0, S=S, tol=tol, bc_tol=tol, max_nodes=max_nodes)
     if sol.status != 0:
         raise RuntimeError(f"solve_bvp did not converge: {sol.message}")
     tt = sol.x
     xs, psis, us = [], [], []
     for i in range(n):
-        xs.append(a[i] + h[i] * tt)
-        psis.append(sol.y[4 * i])
-        us.append(sol.y[4 * i + 2])
-    last = 4 * (n - 1)
+        x = a[i] + h[i] * tt
+        j = off[i]
+        if i == 0 and disk:
+            psis.append(x * sol.y[j])
+            us.append(sol.y[j + 3])
+        else:
+            psis.append(sol.y[j])
+            us.append(sol.y[j + 2])
+        xs.append(x)
+    rim = end_values(sol.y[:, -1], n - 1, 1.0)
+    u_in = sol.y[3, 0] if disk else sol.y[2, 0]
+    v_rim = rim[3]
     return BVPResult(
-        phi_hat=float(sol.y[last, -1]),
-        height_hat=float(sol.y[2, 0]),
-        vol_hat=float(sol.y[last + 3, -1]),
+        phi_hat=float(rim[0]), height_hat=float(u_in), vol_hat=float(v_rim),
         x=np.concatenate(xs), psi_hat=np.concatenate(psis), u_hat=np.concatenate(us),
         n_nodes=len(tt), max_rms_residual=float(np.max(sol.rms_residuals)))
 

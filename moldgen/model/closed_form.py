@@ -109,7 +109,8 @@ def _local_moments(a, b, h, x0, bx0):
     b = np.where(b > 0, b, 1.0)
     tau = h / b                              # 0 <= tau <= 1; 0 for empty segments
     bb = b * b
-    eta_c = y / bb                           # 1 - eta = y/b^2
+    q = x0 / b                               # <= 1; no under/overflow for tiny b
+    eta_c = q * q                            # 1 - eta = y/b^2
     # closed forms (evaluated everywhere, replaced by the series where tau is small)
     w0 = a / b                               # = 1 - tau
     pos = w0 > 0
@@ -133,8 +134,8 @@ def _local_moments(a, b, h, x0, bx0):
         t = tau[small]
         bs = np.broadcast_to(b, tau.shape)[small]
         # eta = (b - x0)(b + x0)/b^2 from the cumulative length: no cancellation at b ~ x0
-        et = (np.broadcast_to(bx0, tau.shape)[small]
-              * (bs + np.broadcast_to(x0, tau.shape)[small]) / (bs * bs))
+        et = ((np.broadcast_to(bx0, tau.shape)[small] / bs)
+              * (1.0 + np.broadcast_to(q, tau.shape)[small]))
         b1, b0 = _series("B1", t), _series("B0", t)
         wB1[small], wB0[small] = b1, b0
         wV1[small] = _series("A1", t) + et * b1
@@ -143,12 +144,41 @@ def _local_moments(a, b, h, x0, bx0):
     return wB1, wB0, wV1, wV0, kap
 
 
+def _sum(a: np.ndarray) -> np.ndarray:
+    """Sum over the (short) last axis. numpy's reduction over a length-2 inner axis is ~10x
+    slower than adding the columns; the vectorised many-design path has 1-2 segments."""
+    n = a.shape[-1]
+    if n > 16:
+        return np.sum(a, axis=-1)
+    out = a[..., 0].copy()
+    for i in range(1, n):
+        out += a[..., i]
+    return out
+
+
+def _cumsum(a: np.ndarray, reverse: bool = False) -> np.ndarray:
+    """Inclusive cumulative sum over the last axis (from the end if ``reverse``)."""
+    n = a.shape[-1]
+    if n > 16:
+        return (np.cumsum(a[..., ::-1], axis=-1)[..., ::-1] if reverse
+                else np.cumsum(a, axis=-1))
+    out = np.empty_like(a)
+    order = range(n - 1, -1, -1) if reverse else range(n)
+    prev = None
+    for i in order:
+        out[..., i] = a[..., i] if prev is None else out[..., prev] + a[..., i]
+        prev = i
+    return out
+
+
 def _layout(x0, h):
     """Left/right ends a, b of the segments from x0 and the lengths h (last axis), and
     b - x0 (the cumulative length)."""
-    cum = np.cumsum(h, axis=-1)
+    cum = _cumsum(h)
+    before = np.zeros_like(cum)                  # exclusive sum (no cum - h cancellation)
+    before[..., 1:] = cum[..., :-1]
     x0e = np.expand_dims(x0, -1)
-    return x0e + (cum - h), x0e + cum, cum
+    return x0e + before, x0e + cum, cum
 
 
 def _x0_terms(x0, nu):
@@ -179,14 +209,15 @@ def functionals(x0, h, e0, e1, nu):
     b2 = b * b
     W = _ln_inv(b) * S + b2 * (e0 * wB1 + e1 * wB0)                 # int_a^b s eps ln(1/s) ds
     Z = b2 * b2 * (e0 * wV1 + e1 * wV0)                               # int s eps (k(s) - k(b))
-    # k(b_i) = sum_{j > i} kappa_j
-    k_b = np.cumsum(kap[..., ::-1], axis=-1)[..., ::-1] - kap
-    k0 = np.sum(kap, axis=-1)
-    J = np.sum(S, axis=-1)
+    # k(b_i) = sum_{j > i} kappa_j (exclusive sum from the rim)
+    k_b = np.zeros_like(kap)
+    k_b[..., :-1] = _cumsum(kap, reverse=True)[..., 1:]
+    k0 = _sum(kap)
+    J = _sum(S)
     d_safe = np.where(d > 0, d, 1.0)
     phi = 2.0 * J / ((1.0 + nu) * d_safe)
-    height = np.sum(W, axis=-1) + (c_nu + L0) * J
-    vol = 2.0 * math.pi * (0.5 * np.sum(k_b * S + Z, axis=-1)
+    height = _sum(W) + (c_nu + L0) * J
+    vol = 2.0 * math.pi * (0.5 * _sum(k_b * S + Z)
                            + J * (0.25 * c_nu * d + 0.5 * y * k0 / d_safe))
     return phi, height, vol
 
@@ -255,7 +286,13 @@ def slope_profile(x0: float, h, e0, e1, nu: float, xq):
     d_safe = d if d > 0 else 1.0
     xs = np.where(xn > 0, xn, 1.0)
     alpha = (1.0 - nu) / (1.0 + nu) * J / d_safe
-    psi = np.where(xn > 0, (I1[idx] + J * y / d_safe) / xs + alpha * xn, 0.0)
+    # P(x) = I1(x)/x with the last segment's part divided before it is formed, so tiny x
+    # (disk centre) neither underflows nor divides 0/0
+    k = np.maximum(idx - 1, 0)
+    ratio = rh[k] / xs
+    last = ratio * (a[k] * (re0[k] + re1[k]) * 0.5 + rh[k] * (re0[k] + 2.0 * re1[k]) / 6.0)
+    P = np.where(idx > 0, I1[k] / xs + last, 0.0)
+    psi = np.where(xn > 0, P + J * y / d_safe / xs + alpha * xn, 0.0)
     return psi
 
 

@@ -1,0 +1,226 @@
+"""build_design: files, report, up-to-date, only what is asked, nothing left on failure."""
+
+import hashlib
+import json
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+import moldgen
+from moldgen import build as B
+from moldgen import constants as C
+from moldgen.errors import GeometryError, SpecError
+from moldgen.spec import DesignSpec
+from mould_helpers import template_spec
+
+GRIPPER = dict(theta=-1.5, rin=0.5)
+
+
+def sha(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def gripper_build(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gripper") / "design"
+    spec = DesignSpec(**GRIPPER)
+    return spec, out, B.build_design(spec, out)
+
+
+def test_files_and_report(gripper_build):
+    spec, out, rep = gripper_build
+    on_disk = json.loads((out / "report.json").read_text())
+    assert on_disk["spec_digest"] == rep["spec_digest"] == spec.digest(moldgen.__version__)
+    assert set(rep["parts"]) == {"top_mould", "bottom_mould", "assistor"}
+    assert rep["parts_requested"] == ["top", "bottom", "assistor"]
+    for key, part in rep["parts"].items():
+        f = out / part["file"]
+        assert f.is_file() and part["file"] == f.name  # relative to the report
+        assert part["sha256"] == sha(f)
+        assert part["triangles"] > 0 and part["volume_mm3"] > 0
+        lo, hi = part["bbox_mm"]
+        assert all(h - l <= b for l, h, b in zip(lo, hi, C.ULTIMAKER2P_BUILD_MM))
+    for key in ("top_mould", "bottom_mould"):
+        cav = rep["parts"][key]["cavity"]
+        assert set(cav) >= {"center_xy_mm", "floor_z_mm", "brim_z_mm", "radius_mm",
+                            "core_radius_mm"}
+        assert abs(rep["parts"][key]["cast_volume_rel_err"]) < C.VOLUME_RTOL
+    assert rep["parts"]["assistor"]["count"] == 3
+    for key in ("phi_deg", "phi_deg_thin", "phi_deg_composite", "dome_height_mm",
+                "cavity_volume_ml"):
+        assert isinstance(rep["prediction"][key], float)
+    for key in ("r_start_mm", "r_end_mm", "pitch_mm", "width_mm", "height_start_mm",
+                "height_end_mm", "volume_ml", "turns"):
+        assert key in rep["channel"]
+    sil = rep["silicone"]
+    assert sil["top"]["mass_g"] == pytest.approx(sil["top"]["volume_ml"] *
+                                                 C.ECOFLEX_0050_DENSITY_G_CM3)
+    assert sil["top"]["volume_ml"] == pytest.approx(rep["parts"]["top_mould"]["cast_volume_ml"],
+                                                    rel=C.VOLUME_RTOL)
+    assert rep["tool_version"] == moldgen.__version__
+    assert rep["tolerance_mm"] == spec.tolerance
+    assert rep["spec"] == spec.to_dict()
+    assert rep["up_to_date"] is False
+    # exactly the listed files (no temporaries) are in the directory
+    assert sorted(p.name for p in out.iterdir()) == sorted([*rep["files"], "report.json"])
+    assert all(rep["files"][n] == sha(out / n) for n in rep["files"])
+
+
+def test_3mf_named_objects_in_mm(gripper_build):
+    spec, out, rep = gripper_build
+    with zipfile.ZipFile(out / rep["3mf"]["file"]) as z:
+        model = z.read("3D/3dmodel.model").decode()
+    assert 'unit="millimeter"' in model
+    for name in ("top_mould", "bottom_mould", "assistor_1", "assistor_2", "assistor_3"):
+        assert f'name="{name}"' in model
+
+
+def test_stls_rechecked_from_disk(gripper_build):
+    from moldgen import checks
+
+    _, out, rep = gripper_build
+    for key, part in rep["parts"].items():
+        st = checks.check_stl_roundtrip(out / part["file"], key)
+        assert st.triangles == part["triangles"] and st.genus == 0 and st.bodies == 1
+
+
+def test_up_to_date_does_no_csg(gripper_build, monkeypatch):
+    spec, out, rep = gripper_build
+    from moldgen.geometry import moulds
+
+    def boom(*a, **k):
+        raise AssertionError("CSG ran for an up-to-date build")
+
+    monkeypatch.setattr(moulds, "top_mould", boom)
+    monkeypatch.setattr(B, "_prediction", boom)
+    again = B.build_design(spec, out)
+    assert again["up_to_date"] is True
+    assert again["files"] == rep["files"]
+    # a spec passed as a dict (what catalogue workers send) is the same design
+    assert B.build_design(spec.to_dict(), out)["up_to_date"] is True
+
+
+def test_rebuilds_when_needed(tmp_path):
+    spec = DesignSpec(R=20.0, theta=1.0)
+    out = tmp_path / "d"
+    first = B.build_design(spec, out, parts=["top", "bottom"])
+    # a tampered file is rebuilt
+    f = out / first["parts"]["bottom_mould"]["file"]
+    f.write_bytes(b"garbage")
+    second = B.build_design(spec, out, parts=["top", "bottom"])
+    assert second["up_to_date"] is False and sha(f) == first["parts"]["bottom_mould"]["sha256"]
+    # other parts: a rebuild, and the files of parts no longer built are removed
+    third = B.build_design(spec, out, parts=["top"], formats=["stl"])
+    assert third["up_to_date"] is False
+    assert not f.exists()
+    assert sorted(p.name for p in out.iterdir()) == sorted([*third["files"], "report.json"])
+    # a changed spec is rebuilt; force rebuilds an unchanged one
+    assert B.build_design(DesignSpec(R=20.0, theta=1.5), out, parts=["top"],
+                          formats=["stl"])["up_to_date"] is False
+    assert B.build_design(DesignSpec(R=20.0, theta=1.5), out, parts=["top"], formats=["stl"],
+                          force=True)["up_to_date"] is False
+
+
+def test_only_3mf(tmp_path):
+    rep = B.build_design(DesignSpec(R=20.0), tmp_path / "x", parts="top", formats="3mf")
+    assert [p.name for p in (tmp_path / "x").iterdir() if p.suffix == ".stl"] == []
+    assert rep["parts"]["top_mould"]["file"].endswith(".3mf")
+
+
+def test_swimmer_fins(tmp_path):
+    rep = B.build_design(template_spec("swimmer"), tmp_path / "s")
+    assert set(rep["parts"]) == {"top_mould", "bottom_mould", "fins"}
+    fins = rep["parts"]["fins"]
+    assert fins["count"] == 8 and (tmp_path / "s" / fins["svg"]).is_file()
+
+
+@pytest.mark.parametrize("kw, parts, param", [
+    (dict(), ["lid"], "--parts"),
+    (dict(), ["assistor"], "--assistors"),  # a disk has no assistors unless asked
+    (dict(), ["fins"], "--fins"),
+])
+def test_bad_parts(tmp_path, kw, parts, param):
+    with pytest.raises(SpecError) as err:
+        B.build_design(DesignSpec(**kw), tmp_path / "o", parts=parts)
+    assert err.value.param == param
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_format(tmp_path):
+    with pytest.raises(SpecError, match="--format"):
+        B.build_design(DesignSpec(), tmp_path / "o", formats=["obj"])
+
+
+def test_too_big_for_the_printer(tmp_path):
+    with pytest.raises(SpecError) as err:
+        B.build_design(DesignSpec(R=120.0), tmp_path / "o")
+    assert err.value.param == "--R" and "Ultimaker" in str(err.value)
+    assert not (tmp_path / "o").exists()
+
+
+def test_failed_part_leaves_nothing(tmp_path, monkeypatch):
+    from moldgen.geometry import assistor
+
+    def broken(spec):
+        raise GeometryError("assistor", "kernel status after profile extrusion", "boom")
+
+    monkeypatch.setattr(assistor, "assistor", broken)
+    out = tmp_path / "new" / "dir"
+    with pytest.raises(GeometryError, match="assistor"):
+        B.build_design(DesignSpec(**GRIPPER), out)
+    assert not (tmp_path / "new").exists()
+
+
+def test_failed_write_leaves_nothing(tmp_path, monkeypatch):
+    from moldgen import export
+
+    calls = []
+    real_add = export.Staging.add
+
+    def flaky(self, name, data):
+        calls.append(name)
+        if len(calls) == 3:
+            raise OSError("disk full")
+        return real_add(self, name, data)
+
+    monkeypatch.setattr(export.Staging, "add", flaky)
+    out = tmp_path / "o"
+    with pytest.raises(OSError):
+        B.build_design(DesignSpec(R=20.0), out)
+    assert not out.exists()
+    # an existing directory with an older build keeps its files and loses no temporaries
+    monkeypatch.setattr(export.Staging, "add", real_add)
+    B.build_design(DesignSpec(R=20.0), out)
+    before = {p.name: sha(p) for p in out.iterdir()}
+    calls.clear()
+    monkeypatch.setattr(export.Staging, "add", flaky)
+    with pytest.raises(OSError):
+        B.build_design(DesignSpec(R=20.0, theta=2.0), out)
+    assert {p.name: sha(p) for p in out.iterdir()} == before
+
+
+def test_builds_only_what_is_asked(tmp_path):
+    """Building the bottom mould imports neither the assistor nor the fins builder; an
+    up-to-date build imports no CAD kernel at all."""
+    code = f"""
+import sys
+from moldgen.build import build_design
+from moldgen.spec import DesignSpec
+build_design(DesignSpec(rin=0.5), {str(tmp_path / 'b')!r}, parts=['bottom'], formats=['stl'])
+bad = [m for m in ('moldgen.geometry.assistor', 'moldgen.geometry.fins') if m in sys.modules]
+assert not bad, bad
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
+    code = f"""
+import sys
+from moldgen.build import build_design
+from moldgen.spec import DesignSpec
+rep = build_design(DesignSpec(rin=0.5), {str(tmp_path / 'b')!r}, parts=['bottom'], formats=['stl'])
+assert rep['up_to_date']
+bad = [m for m in ('manifold3d', 'trimesh', 'moldgen.geometry.moulds', 'moldgen.model')
+       if m in sys.modules]
+assert not bad, bad
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
