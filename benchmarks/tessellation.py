@@ -5,10 +5,10 @@
 For swimmer, adhesion and gripper (all their default parts) and chord tolerances from 0.2 to
 0.002 mm, in one process:
 
-* CSG time -- the part builders (``moldgen.geometry``: moulds, assistor, fins), best of 5;
+* CSG time -- the part builders (``moldgen.geometry``: moulds, assistor, fins);
 * export + check time -- what ``moldgen build`` does after the CSG: float32 mesh, every mesh
   check, binary STL bytes, STL re-read and checks (``moldgen.build._finish``), 3MF write and
-  re-read; best of 5;
+  re-read (both: minimum of 5 rounds, each round running every template and tolerance once);
 * triangles (all parts, one of each) and file size (STLs + 3MF);
 * errors against the exact geometry: cast volume of each mould against the analytic
   pi (R^2 - R_in^2) depth - channel volume (worst of top and bottom); channel volume measured by
@@ -152,38 +152,50 @@ def channel_volume(spec, lay) -> float:
 
 
 def sweep(quick: bool):
+    """Rows per (template, tolerance). Times: minimum over ``repeat`` rounds, each round running
+    every (template, tolerance) once, so drifting load on a shared machine hits all alike."""
     from moldgen import build as B
     from moldgen.geometry.layout import layout_from_spec
 
     repeat = 1 if quick else 5
     tols = TOLERANCES[::2] if quick else TOLERANCES
-    rows = []
+    cases = []
     for name in TEMPLATES:
         for tol in tols:
             spec = template_spec(name, tol)
             lay = layout_from_spec(spec)
-            parts = B.default_parts(spec)
-            t_csg, built = _best(lambda: build_parts(spec, lay, parts), repeat)
-            t_exp, (fin, data3mf) = _best(lambda: export_and_check(built), repeat)
-            tris = sum(len(f["faces"]) for f in fin.values())
-            size = sum(len(f["stl"]) for f in fin.values()) + len(data3mf)
-            cast_err = 0.0
-            circ = 0.0
-            for p in ("top", "bottom"):
-                if p not in built:
-                    continue
-                m = built[p][2]
-                st = fin[p]["stats"]
-                cast = m.envelope_volume_mm3 - st.volume_mm3
-                cast_err = max(cast_err, abs(cast / m.analytic_cast_mm3 - 1.0))
-                rad = m.cavity["radius_mm"]
-                radii = [rad, rad + spec.mould_wall, spec.R_in]
-                circ = max(circ, circle_deviation(fin[p]["vertices"], fin[p]["faces"], radii))
-            ch_err = abs(channel_volume(spec, lay) / lay.volume - 1.0)
-            rib = rib_deviation(lay)
-            rows.append(dict(template=name, tol=tol, csg=t_csg, exp=t_exp, tris=tris,
-                             top_tris=len(fin["top"]["faces"]), size=size, cast_err=cast_err,
-                             ch_err=ch_err, circ=circ, rib=rib, dev=max(circ, rib)))
+            cases.append(dict(template=name, tol=tol, spec=spec, lay=lay,
+                              parts=B.default_parts(spec), csg=math.inf, exp=math.inf))
+    for _ in range(repeat):
+        for c in cases:
+            t_csg, built = _best(lambda: build_parts(c["spec"], c["lay"], c["parts"]), 1)
+            t_exp, res = _best(lambda: export_and_check(built), 1)
+            c["csg"], c["exp"] = min(c["csg"], t_csg), min(c["exp"], t_exp)
+            c["built"], c["res"] = built, res
+    rows = []
+    for c in cases:
+        spec, lay, built = c["spec"], c["lay"], c["built"]
+        fin, data3mf = c["res"]
+        tris = sum(len(f["faces"]) for f in fin.values())
+        size = sum(len(f["stl"]) for f in fin.values()) + len(data3mf)
+        cast_err = 0.0
+        circ = 0.0
+        for p in ("top", "bottom"):
+            if p not in built:
+                continue
+            m = built[p][2]
+            st = fin[p]["stats"]
+            cast = m.envelope_volume_mm3 - st.volume_mm3
+            cast_err = max(cast_err, abs(cast / m.analytic_cast_mm3 - 1.0))
+            rad = m.cavity["radius_mm"]
+            radii = [rad, rad + spec.mould_wall, spec.R_in]
+            circ = max(circ, circle_deviation(fin[p]["vertices"], fin[p]["faces"], radii))
+        ch_err = abs(channel_volume(spec, lay) / lay.volume - 1.0)
+        rib = rib_deviation(lay)
+        rows.append(dict(template=c["template"], tol=c["tol"], csg=c["csg"], exp=c["exp"],
+                         tris=tris, top_tris=len(fin["top"]["faces"]), size=size,
+                         cast_err=cast_err, ch_err=ch_err, circ=circ, rib=rib,
+                         dev=max(circ, rib)))
     return rows
 
 
@@ -205,8 +217,8 @@ def knee(rows_t: list[dict]) -> dict:
 
 # --- SVG ----------------------------------------------------------------------------------
 def svg_plot(rows, path: Path, chosen: float) -> None:
-    W, H = 720, 460
-    ml, mr, mt, mb = 70, 170, 40, 60
+    W, H = 760, 470
+    ml, mr, mt, mb = 70, 160, 45, 60
     devs = [r["dev"] for r in rows]
     times = [(r["csg"] + r["exp"]) * 1e3 for r in rows]
     xlo, xhi = math.floor(math.log10(min(devs))), math.ceil(math.log10(max(max(devs), 0.4)))
@@ -222,8 +234,10 @@ def svg_plot(rows, path: Path, chosen: float) -> None:
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" '
            f'viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">',
            f'<rect width="{W}" height="{H}" fill="white"/>',
-           f'<text x="{ml}" y="22" font-size="14">moldgen: CSG + export/check time against '
-           'maximum chord deviation (chord tolerance 0.2 ... 0.002 mm)</text>']
+           f'<text x="{ml}" y="18" font-size="14">moldgen: time per design against maximum '
+           'chord deviation</text>',
+           f'<text x="{ml}" y="33" font-size="11" fill="#444">CSG + export/check of all default '
+           'parts, chord tolerance 0.2 ... 0.002 mm (benchmarks/tessellation.py)</text>']
     for e in range(xlo, xhi + 1):
         for m in (1, 2, 5):
             d = m * 10.0 ** e
@@ -254,7 +268,9 @@ def svg_plot(rows, path: Path, chosen: float) -> None:
             x = X(d)
             out.append(f'<line x1="{x:.1f}" y1="{mt}" x2="{x:.1f}" y2="{H - mb}" stroke="#888" '
                        'stroke-dasharray="5,4"/>')
-            out.append(f'<text x="{x + 4:.1f}" y="{mt + 14}" fill="#555">{label}</text>')
+            out.append(f'<text x="{x - 5:.1f}" y="{H - mb - 8}" fill="#555" font-size="11" '
+                       f'text-anchor="start" transform="rotate(-90 {x - 5:.1f} {H - mb - 8})">'
+                       f'{label}</text>')
     ly = mt + 10
     for name, col in colours.items():
         rs = [r for r in rows if r["template"] == name]
@@ -296,8 +312,8 @@ def main(argv=None) -> int:
     print(f"machine: {machine()}")
     print(f"versions: {versions(['manifold3d', 'trimesh', 'numpy'])}")
     print()
-    print("Per design (all default parts, one of each): CSG and export + check times (best of "
-          f"{1 if args.quick else 5}), triangles, STL + 3MF bytes; relative volume errors; "
+    print("Per design (all default parts, one of each): CSG and export + check times (minimum "
+          f"of {1 if args.quick else 5} interleaved rounds), triangles, STL + 3MF bytes; relative volume errors; "
           "maximum chord deviation measured from the meshes (circular walls; spiral rib walls).")
     print()
     trows = []
@@ -312,20 +328,31 @@ def main(argv=None) -> int:
     print()
     knees = {}
     for name in TEMPLATES:
-        rs = [r for r in rows if r["template"] == name]
-        knees[name] = knee(rs)
-    lines = []
+        knees[name] = knee([r for r in rows if r["template"] == name])
+    tols = sorted({r["tol"] for r in rows}, reverse=True)
+    total = [dict(tol=t, dev=max(r["dev"] for r in rows if r["tol"] == t),
+                  csg=sum(r["csg"] for r in rows if r["tol"] == t),
+                  exp=sum(r["exp"] for r in rows if r["tol"] == t),
+                  tris=sum(r["tris"] for r in rows if r["tol"] == t)) for t in tols]
+    k_all = knee(total)
+    t_min = min(r["csg"] + r["exp"] for r in total)
+    srows = [[f"{r['tol']:g}", f"{r['dev']:.4f}", f"{r['tris']:,}",
+              fmt_time(r["csg"] + r["exp"]), f"{(r['csg'] + r['exp']) / t_min:.2f}"]
+             for r in total]
+    print("All three templates together (the curve the default is chosen on):")
+    print()
+    print(table(["tol mm", "max dev mm", "triangles", "CSG + export/check", "x fastest"],
+                srows, "lrrrr"))
+    print()
+    print("Knee of time against maximum deviation (Kneedle on the log-log curve: the point "
+          "furthest below the chord joining the coarsest and the finest tolerance):")
     for name, k in knees.items():
-        rs = [r for r in rows if r["template"] == name]
-        t_min = min(r["csg"] + r["exp"] for r in rs)
-        lines.append(f"- {name}: knee at tolerance {k['tol']:g} mm (max deviation "
-                     f"{k['dev']:.4f} mm, {fmt_time(k['csg'] + k['exp'])} = "
-                     f"{(k['csg'] + k['exp']) / t_min:.2f} x the fastest)")
-    print("Knee of time against maximum deviation (Kneedle on the log-log curve):")
-    print("\n".join(lines))
+        print(f"- {name}: {k['tol']:g} mm (max deviation {k['dev']:.4f} mm)")
+    print(f"- all three together: {k_all['tol']:g} mm (max deviation {k_all['dev']:.4f} mm, "
+          f"{(k_all['csg'] + k_all['exp']) / t_min:.2f} x the fastest)")
     # proposal: at the knee, but no finer than the printer can reproduce: the coarsest
     # tolerance whose measured deviation stays under the finest layer on every template
-    finest_knee = min(k["tol"] for k in knees.values())
+    finest_knee = k_all["tol"]
     printable = [t for t in sorted({r["tol"] for r in rows}) if all(
         r["dev"] <= C.FINEST_LAYER_MM for r in rows if r["tol"] == t)]
     printer_tol = max(printable) if printable else min(TOLERANCES)
@@ -333,7 +360,7 @@ def main(argv=None) -> int:
     print()
     print(f"Ultimaker 2+: nozzle {C.NOZZLE_MM:g} mm, finest layer {C.FINEST_LAYER_MM:g} mm. "
           f"Coarsest tolerance whose measured deviation stays <= {C.FINEST_LAYER_MM:g} mm on "
-          f"every template: {printer_tol:g} mm; finest knee: {finest_knee:g} mm.")
+          f"every template: {printer_tol:g} mm; knee: {finest_knee:g} mm.")
     print(f"proposed default chord tolerance: {chosen:g} mm (the knee, but no finer than the "
           f"printer resolves); constants.DEFAULT_CHORD_TOL_MM = {C.DEFAULT_CHORD_TOL_MM:g} mm")
     svg_plot(rows, Path(args.svg), C.DEFAULT_CHORD_TOL_MM)

@@ -43,7 +43,7 @@ def as_spec(spec: DesignSpec | Mapping[str, Any]) -> DesignSpec:
 def default_parts(spec: DesignSpec) -> list[str]:
     """top and bottom; the assistor if the design has assistors, fins if it has fins."""
     parts = ["top", "bottom"]
-    if spec.n_assistors > 0:
+    if spec.assistor_count > 0:
         parts.append("assistor")
     if spec.n_fins > 0:
         parts.append("fins")
@@ -66,8 +66,8 @@ def normalize_parts(parts: Iterable[str] | str | None, spec: DesignSpec) -> list
             out.append(key)
     if not out:
         raise SpecError("--parts", "", "at least one of " + ", ".join(PARTS))
-    if "assistor" in out and spec.n_assistors <= 0:
-        raise SpecError("--assistors", spec.n_assistors, ">= 1 when --parts includes assistor")
+    if "assistor" in out and spec.assistor_count <= 0:
+        raise SpecError("--assistors", spec.assistor_count, ">= 1 when --parts includes assistor")
     if "fins" in out and spec.n_fins <= 0:
         raise SpecError("--fins", spec.n_fins, ">= 1 when --parts includes fins")
     return [p for p in PARTS if p in out]
@@ -231,7 +231,7 @@ def _build_assistor(spec, lay) -> dict:
     from moldgen.geometry import assistor
 
     out = _finish(assistor.assistor(spec), "assistor")
-    out["extra"] = {"count": spec.n_assistors,
+    out["extra"] = {"count": spec.assistor_count,
                     "angles_deg": assistor.angles_deg(spec, lay.inlet_angle_deg),
                     "slot_mm": spec.h_s + spec.h_f + spec.clearance,
                     "grip_mm": C.ASSISTOR_GRIP_MM, "finger_length_mm": spec.finger_length,
@@ -376,7 +376,7 @@ def _write(out: Path, spec, report: dict, parts, formats, built, t_start: float)
             b = built[p]
             copies = 1
             if p == "assistor":
-                copies = max(1, spec.n_assistors)
+                copies = max(1, spec.assistor_count)
             elif p == "fins":
                 copies = max(1, spec.n_fins)
             for k in range(copies):

@@ -186,12 +186,16 @@ PROFILE_THETA_MATCH_TOL_DEG = 1e-9
 PROFILE_COVER_TOL = 1e-9
 #: Local segment integrals switch from their closed form to a Taylor series below this
 #: tau = (segment length)/(segment end radius): the closed form loses ~1/tau^2 digits to
-#: cancellation (< 1e-13 relative at tau = 0.125) and the series (22 terms) is below 1e-19
+#: cancellation (< 1e-13 relative at tau = 0.125) and the series (24 terms) is below 1e-19
 #: relative for tau <= 0.125.
 MODEL_SERIES_TAU = 0.125
 #: Linear small-deflection plate theory takes rotation = slope; a warning is attached when the rim
 #: slope of the reported model exceeds this (rad, ~20 deg: tan and the angle differ by 4 %).
 SMALL_SLOPE_WARN_RAD = 0.35
+#: Linear plate theory ignores mid-plane stretching, whose effect grows like (w/H)^2 with the
+#: deflection w over the plate thickness H = h_s + h_f; once the dome height reaches half the
+#: thickness it is no longer a small correction, so predictions beyond are flagged.
+DOME_HEIGHT_WARN_FRACTION = 0.5
 #: Points of the reported u_z(r) profile (Prediction.r_mm) from R_in to R.
 PROFILE_POINTS = 101
 #: How long ``--scheduler`` waits to reach the Dask scheduler, s: long enough for a scheduler on
@@ -202,8 +206,8 @@ DASK_CONNECT_TIMEOUT_S = 20.0
 #: Surface samples of the thin-wall estimate: ~0.5 mm spacing on a mould-sized part
 #: (~50,000 mm^2), a couple of seconds; larger parts are sampled more coarsely.
 THICKNESS_MAX_SAMPLES = 200_000
-#: A thin patch smaller than this (mm^2) is sampling noise at edges, not a wall worth a warning
-#: (about 2 x 2 nozzle widths... 4 mm^2 is 1 x 4 mm of a wall).
+#: A thin patch smaller than this (mm^2) is sampling noise at sharp edges, not a wall worth a
+#: warning: 4 mm^2 is the face of a 1 x 4 mm fin, about 25 samples at 0.4 mm spacing.
 THIN_AREA_MIN_MM2 = 4.0
 #: Centre-line samples per spiral turn in the SVG top view (moldgen.preview): a 3.75 deg chord on
 #: a 38 mm radius deviates 0.02 mm from the arc, far below one pixel (~0.5 mm) of a thumbnail.

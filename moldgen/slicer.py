@@ -427,8 +427,16 @@ def slice_many(parts: Mapping[str, str | os.PathLike] | Iterable[tuple[str, str]
     if n <= 1 or len(items) <= 1:
         results = [_slice_job(a) for a in args]
     else:
+        # biggest files first, so a large part does not start last and run alone
+        def size(a: tuple) -> int:
+            try:
+                return os.path.getsize(a[1])
+            except OSError:
+                return 0
+        order = sorted(range(len(args)), key=lambda i: -size(args[i]))
         with ProcessPoolExecutor(max_workers=n) as pool:
-            results = list(pool.map(_slice_job, args))
+            futures = {i: pool.submit(_slice_job, args[i]) for i in order}
+            results = [futures[i].result() for i in range(len(args))]
     out = {name: res for (name, _), res in zip(items, results)}
     if raise_on_error:
         failed = [r for r in out.values() if isinstance(r, SlicerError)]

@@ -147,8 +147,6 @@ class DesignSpec:
         if self.profile not in PROFILE_NAMES and not self.profile.lower().endswith(".csv"):
             raise SpecError("--profile", self.profile,
                             ", ".join(PROFILE_NAMES) + " or a path to a .csv file")
-        if self.n_assistors == -1:
-            object.__setattr__(self, "n_assistors", 3 if self.rin > 0 else 0)
         if not self.name:
             object.__setattr__(self, "name", default_name(self))
 
@@ -162,16 +160,27 @@ class DesignSpec:
     def is_annulus(self) -> bool:
         return self.rin > 0.0
 
+    @property
+    def assistor_count(self) -> int:
+        """Gripper assistors to build: ``n_assistors``, or for -1 (auto) 3 on an annulus (the
+        paper's gripper) and 0 on a disk. Kept as a property so that ``replace(rin=...)``
+        re-resolves it."""
+        if self.n_assistors >= 0:
+            return self.n_assistors
+        return 3 if self.is_annulus else 0
+
     def to_dict(self) -> dict[str, Any]:
         """Resolved inputs, JSON-ready; includes the derived ``R_in`` in mm."""
         d = dataclasses.asdict(self)
         d["R_in"] = self.R_in
+        d["assistor_count"] = self.assistor_count
         return d
 
     def digest(self, version: str) -> str:
         """Stable id of the resolved spec and the tool version (catalogue, up-to-date checks)."""
         d = dataclasses.asdict(self)
         d.pop("name")
+        d["n_assistors"] = self.assistor_count  # resolved: auto and its value are one design
         blob = json.dumps({"spec": d, "version": version}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -195,8 +204,6 @@ def spec_from_mapping(data: Mapping[str, Any], base: DesignSpec | None = None) -
     values = {k: v for k, v in data.items() if v is not None}
     if "name" not in values:
         values["name"] = ""  # re-derive from the new values
-    if "n_assistors" not in values and base.n_assistors == (3 if base.rin > 0 else 0):
-        values["n_assistors"] = -1  # re-resolve the auto default (3 for an annulus) for new rin
     return dataclasses.replace(base, **values)
 
 

@@ -35,7 +35,7 @@ def build_design(spec, out_dir, parts=None, formats=("stl", "3mf"), force=False)
             float(os.environ["STANDIN_CRASH_THETA"]) == spec.theta:
         os._exit(7)
     delay = float(os.environ.get("STANDIN_SLEEP") or 0)
-    names = list(parts or (["top_mould", "bottom_mould"] + (["assistor"] if spec.n_assistors else [])))
+    names = list(parts or (["top_mould", "bottom_mould"] + (["assistor"] if spec.assistor_count else [])))
     report_parts = {}
     for i, name in enumerate(names):
         for fmt in formats:

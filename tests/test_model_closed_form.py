@@ -245,7 +245,7 @@ def test_closed_form_matches_high_precision_reference():
     assert worst < 1e-14
 
 
-# --- quadrature route for callables -----------------------------------------------------------------
+# --- quadrature route for callables ----------------------------------------------------------
 @pytest.mark.parametrize("x0", [0.0, 0.25, 0.9])
 def test_quadrature_matches_closed_form(x0):
     for prof in (P.paper_fit("paper-s1", -1.5), P.calibrated(0.7, 0.2, x0), P.uniform(0.1)):

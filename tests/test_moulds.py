@@ -158,7 +158,7 @@ def test_assistor():
     # the whole side profile is one polygon without holes: prints flat without supports
     assert len(sec.to_polygons()) == 1
     angles = assistor.angles_deg(spec, 10.0)
-    assert len(angles) == spec.n_assistors == 3
+    assert len(angles) == spec.assistor_count == 3
     assert all(abs(((a - 10.0 + 180) % 360) - 180) >= 59.9 for a in angles)  # clear of the port
 
 

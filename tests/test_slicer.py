@@ -208,22 +208,31 @@ def test_every_template_part_slices_inside_the_volume(cura, templates, capsys):
                   f"{r.filament_g:5.1f} g  (sliced in {r.wall_s:.1f} s)")
 
 
-def test_build_slice_adds_estimates(cura, templates):
-    from moldgen import printprep
+def test_cli_build_slice_adds_estimates_to_report_and_summary(cura, tmp_path):
+    import json
 
-    out_dir, report = templates["adhesion"]
-    report = dict(report, parts={k: dict(v) for k, v in report["parts"].items()})
-    summary = printprep.slice_parts(report, out_dir)
+    from click.testing import CliRunner
+
+    from moldgen.cli import main
+
+    out = tmp_path / "adhesion"
+    res = CliRunner().invoke(main, ["build", "--template", "adhesion", "--out", str(out),
+                                    "--slice"], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
     for key, entry in report["parts"].items():
         est = entry["slice"]
         assert est["print_time_s"] > 0 and est["filament_m"] > 0 and est["filament_g"] > 0
         assert est["layers"] > 0 and est["sha256"] == entry["sha256"]
-    t = summary["total"]
-    assert t["print_time_s"] == pytest.approx(
+        assert key in res.output
+    total = report["slice"]["total"]
+    assert total["print_time_s"] == pytest.approx(
         sum(e["slice"]["print_time_s"] * e.get("count", 1) for e in report["parts"].values()))
-    lines = printprep.summary_lines(report)
-    assert any("top_mould" in ln and " h " in ln and " m / " in ln for ln in lines)
-    # unchanged parts are not sliced again
-    before = {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()}
-    printprep.slice_parts(report, out_dir)
-    assert {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()} == before
+    assert "slicer (CuraEngine" in res.output and " m / " in res.output and "g PLA" in res.output
+    # up to date: the estimates are kept, nothing is sliced again
+    walls = {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()}
+    again = CliRunner().invoke(main, ["build", "--template", "adhesion", "--out", str(out),
+                                      "--slice"], catch_exceptions=False)
+    assert again.exit_code == 0 and "up to date" in again.output and "slicer" in again.output
+    report = json.loads((out / "report.json").read_text())
+    assert {k: e["slice"]["slice_wall_s"] for k, e in report["parts"].items()} == walls

@@ -60,7 +60,7 @@ def assistor(spec) -> K.Manifold:
 
 def angles_deg(spec, inlet_angle_deg: float) -> list[float]:
     """Where to glue the assistors: evenly spaced, the first half a spacing from the port."""
-    n = spec.n_assistors
+    n = spec.assistor_count
     if n <= 0:
         return []
     step = 360.0 / n

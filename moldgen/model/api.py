@@ -147,6 +147,13 @@ def predict_profile(spec, profile: Profile, *, n_points: int = C.PROFILE_POINTS)
             f"rim slope {math.degrees(phi_rep):.1f} deg exceeds ~"
             f"{math.degrees(C.SMALL_SLOPE_WARN_RAD):.0f} deg: beyond the small-deflection range of "
             "the linear plate model, treat the numbers as indicative")
+    height = out[f"dome_height_mm_{spec.model}"]
+    thickness = spec.h_s + spec.h_f
+    if height > C.DOME_HEIGHT_WARN_FRACTION * thickness:
+        warnings.append(
+            f"dome height {height:.3g} mm exceeds {C.DOME_HEIGHT_WARN_FRACTION:g} x the plate "
+            f"thickness ({thickness:g} mm): mid-plane stretching, which the linear plate model "
+            "ignores, is no longer small; treat the numbers as indicative")
     if spec.model == "thin" and spec.h_f / spec.h_s > 0.1:
         ratio = out["phi_deg_composite"] / out["phi_deg_thin"] if out["phi_deg_thin"] else 1.0
         warnings.append(

@@ -1,7 +1,7 @@
 r"""Exact solution of the axisymmetric bilayer plate for piecewise-linear misfit strain.
 
-Model (derivation in docs/paper-reproduction.md and moldgen/model/__init__.py)
-------------------------------------------------------------------------------
+Model (derivation also in docs/paper-reproduction.md)
+----------------------------------------------------
 Kirchhoff plate, slope psi(r) = du/dr, eigen-moment M*(r) = D m(r) from the misfit, free edges.
 Equilibrium  psi'' + psi'/r - psi/r^2 = m'  gives  psi = P(r) + A r + B/r  with
 P(r) = (1/r) int_{R_in}^r eta m(eta) d eta, and M_r = D[psi' + nu psi/r - m] = 0 at r = R_in, R

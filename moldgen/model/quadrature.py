@@ -63,7 +63,10 @@ def functionals_quad(eps: Callable[[float], float], x0: float, nu: float,
 
     J, eJ = integrate(lambda s: s * e(s))
     Wl, eW = integrate(lambda s: s * e(s) * (-math.log(s)) if s > 0 else 0.0)
-    Kv, eK = integrate(lambda s: s * e(s) * (0.5 * (1.0 - s * s) - (y * -math.log(s) if y else 0.0)))
+    def k(s: float) -> float:  # int_s^1 (xi^2 - y)/xi dxi
+        return 0.5 * (1.0 - s * s) - (y * -math.log(s) if y else 0.0)
+
+    Kv, eK = integrate(lambda s: s * e(s) * k(s))
     phi = 2.0 * J / ((1.0 + nu) * d)
     height = Wl + (c_nu + L0) * J
     fac = c_nu * d / 4.0 + y * k0 / (2.0 * d)

@@ -1,0 +1,155 @@
+"""``moldgen check FILE``: defects named, non-zero exit; every file moldgen writes passes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from click.testing import CliRunner
+
+from moldgen.cli import main
+from moldgen.errors import MoldgenError
+from moldgen.filecheck import check_file, thickness_samples, winding_defects
+
+
+def run(*args):
+    return CliRunner().invoke(main, ["check", *args])
+
+
+def _cube(size=(20.0, 20.0, 10.0)):
+    return trimesh.creation.box(size)
+
+
+def _without_top_face(m):
+    keep = ~np.isclose(m.face_normals[:, 2], 1.0)
+    assert (~keep).sum() == 2  # the two triangles of one face of the cube
+    return trimesh.Trimesh(m.vertices, m.faces[keep], process=False)
+
+
+def test_cube_with_one_face_removed_fails_naming_the_defect(tmp_path):
+    path = tmp_path / "open_cube.stl"
+    _without_top_face(_cube()).export(path)
+    res = run(str(path))
+    assert res.exit_code == 1, res.output
+    assert "DEFECT: not watertight: 4 open edges" in res.output
+    assert "FAIL: 1 defect" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_good_cube_passes(tmp_path):
+    path = tmp_path / "cube.stl"
+    _cube().export(path)
+    res = run(str(path))
+    assert res.exit_code == 0, res.output
+    assert "OK: watertight" in res.output
+
+
+def test_flipped_triangle_and_inside_out(tmp_path):
+    m = _cube()
+    faces = m.faces.copy()
+    faces[0] = faces[0][::-1]
+    flipped = trimesh.Trimesh(m.vertices, faces, process=False)
+    assert any("inconsistent winding" in d for d in winding_defects(flipped))
+    inv = _cube()
+    inv.invert()
+    assert any("inside out" in d for d in winding_defects(inv))
+    p1, p2 = tmp_path / "flipped.stl", tmp_path / "inverted.stl"
+    flipped.export(p1)
+    inv.export(p2)
+    res = run(str(p1), str(p2))
+    assert res.exit_code == 1
+    assert "inconsistent winding" in res.output and "inside out" in res.output
+
+
+def test_degenerate_triangles(tmp_path):
+    m = _cube()
+    v = np.vstack([m.vertices, [[0.0, 0.0, 20.0], [1.0, 0.0, 20.0], [2.0, 0.0, 20.0]]])
+    f = np.vstack([m.faces, [[8, 9, 10]]])  # a zero-area (collinear) triangle, loose
+    path = tmp_path / "degenerate.stl"
+    trimesh.Trimesh(v, f, process=False).export(path)
+    rep = check_file(path)
+    assert any("degenerate" in d for d in rep.defects), rep.defects
+    res = run(str(path))
+    assert res.exit_code == 1 and "degenerate" in res.output
+
+
+@pytest.mark.parametrize("size, words", [((300.0, 20.0, 5.0), "77.0 mm too large"),
+                                          ((10.0, 10.0, 210.0), "5.0 mm over")])
+def test_larger_than_the_printer(tmp_path, size, words):
+    path = tmp_path / "big.stl"
+    _cube(size).export(path)
+    res = run(str(path))
+    assert res.exit_code == 1
+    assert "does not fit the Ultimaker 2+ build volume" in res.output and words in res.output
+
+
+def test_rotated_footprint_fits(tmp_path):
+    # 220 x 30 fits either way on the square bed; a long diagonal part is the slicer's call
+    path = tmp_path / "long.stl"
+    _cube((30.0, 220.0, 5.0)).export(path)
+    assert run(str(path)).exit_code == 0
+
+
+def test_thin_walls_warn_but_pass(tmp_path):
+    path = tmp_path / "sheet.stl"
+    _cube((30.0, 30.0, 0.6)).export(path)
+    res = run(str(path))
+    assert res.exit_code == 0, res.output
+    assert "warning: thin walls" in res.output and "1.2 mm" in res.output
+    pts, t, s = thickness_samples(_cube((30.0, 30.0, 0.6)))
+    assert len(t) > 100 and t.min() == pytest.approx(0.6, abs=0.05)
+    # a 3 mm wall is not thin; nor are the edges of a thick box
+    _, t, _ = thickness_samples(_cube((30.0, 30.0, 3.0)))
+    assert len(t) == 0
+
+
+def test_several_bodies_warn_but_pass(tmp_path):
+    two = trimesh.util.concatenate([_cube(), _cube().apply_translation((40.0, 0.0, 0.0))])
+    path = tmp_path / "two.stl"
+    two.export(path)
+    res = run(str(path))
+    assert res.exit_code == 0, res.output
+    assert "2 separate bodies" in res.output
+
+
+def test_3mf_objects_are_named(tmp_path):
+    scene = trimesh.Scene()
+    scene.add_geometry(_cube(), node_name="good", geom_name="good")
+    scene.add_geometry(_without_top_face(_cube()).apply_translation((40.0, 0, 0)),
+                       node_name="leaky", geom_name="leaky")
+    path = tmp_path / "pair.3mf"
+    path.write_bytes(trimesh.exchange.threemf.export_3MF(scene))
+    res = run(str(path))
+    assert res.exit_code == 1
+    assert "object 'leaky': not watertight" in res.output
+    assert "object 'good'" not in res.output.split("DEFECT", 1)[1]
+
+
+@pytest.mark.parametrize("name, content, words", [
+    ("missing.stl", None, "does not exist"),
+    ("empty.stl", b"", "empty"),
+    ("garbage.3mf", b"not a zip file", "cannot read"),
+    ("notes.txt", b"hello", "not an STL or 3MF"),
+])
+def test_unreadable_files_fail_without_traceback(tmp_path, name, content, words):
+    path = tmp_path / name
+    if content is not None:
+        path.write_bytes(content)
+    with pytest.raises(MoldgenError, match=words):
+        check_file(path)
+    res = run(str(path))
+    assert res.exit_code != 0
+    assert words in res.output and "Traceback" not in res.output
+
+
+def test_every_file_moldgen_writes_passes(tmp_path_factory):
+    from template_builds import build_templates, written_files
+
+    builds = build_templates(str(tmp_path_factory.getbasetemp() / "templates"))
+    files = written_files(builds)
+    # every part STL, each design's 3MF, and the one-plate 3MF and STL of each template
+    assert len(files) == 3 + 2 + 3 + 3 + 3 * 2
+    res = run(*map(str, files))
+    assert res.exit_code == 0, res.output
+    assert res.output.count("OK: watertight") == len(files)
+    assert "DEFECT" not in res.output

@@ -1,0 +1,38 @@
+"""Predictions outside linear small-deflection plate theory are flagged, not hidden (issue 7)."""
+
+import math
+
+from moldgen import constants as C
+from moldgen.model import predict
+from moldgen.spec import DesignSpec
+
+
+def _flags(spec):
+    p = predict(spec)
+    return p, [w for w in p.warnings if "dome height" in w], [w for w in p.warnings if "rim slope" in w]
+
+
+def test_paper_swimmer_is_inside_the_linear_range():
+    p, height, slope = _flags(DesignSpec(theta=-1.5))
+    assert p.dome_height_mm < C.DOME_HEIGHT_WARN_FRACTION * (9 + 1)
+    assert not height and not slope
+
+
+def test_large_thin_plate_is_flagged_for_height_and_rotation():
+    p, height, slope = _flags(DesignSpec(R=80, h_s=6, h_c=3))
+    assert p.dome_height_mm > C.DOME_HEIGHT_WARN_FRACTION * (6 + 1)
+    assert math.radians(p.phi_deg) > C.SMALL_SLOPE_WARN_RAD
+    assert height and slope
+
+
+def test_flag_threshold_follows_the_reported_model():
+    # pick a strain at which only the thin-film model exceeds the height threshold
+    base = DesignSpec(theta=0.0)
+    p = predict(base)
+    limit = C.DOME_HEIGHT_WARN_FRACTION * (base.h_s + base.h_f)
+    s = base.strain * limit / (0.5 * (p.dome_height_mm_thin + p.dome_height_mm_composite))
+    import dataclasses
+    thin = predict(dataclasses.replace(base, strain=s, model="thin"))
+    comp = predict(dataclasses.replace(base, strain=s, model="composite"))
+    assert any("dome height" in w for w in thin.warnings)
+    assert not any("dome height" in w for w in comp.warnings)
