@@ -104,3 +104,23 @@ def test_cli_design_json_and_errors():
     assert "not reachable" in r.output and "Traceback" not in r.output
     r = runner.invoke(main, ["design"])
     assert r.exit_code != 0 and "--target-angle" in r.output
+
+
+def test_design_build_equals_plain_build(tmp_path):
+    """--build builds the found design exactly as 'moldgen build' would: same resolved spec,
+    byte-identical STLs (3MF carries a random UUID, so it is compared by its object list)."""
+    runner = CliRunner()
+    a, b = tmp_path / "design", tmp_path / "plain"
+    r = runner.invoke(main, ["design", "--target-angle", "13.5", "--rin", "0", "--build",
+                             "--out", str(a), "--tolerance", "0.2"])
+    assert r.exit_code == 0, r.output
+    found = json.loads((a / "report.json").read_text())
+    theta = found["spec"]["theta"]
+    r = runner.invoke(main, ["build", "--theta", repr(theta), "--rin", "0", "--out", str(b),
+                             "--tolerance", "0.2"])
+    assert r.exit_code == 0, r.output
+    plain = json.loads((b / "report.json").read_text())
+    assert found["spec"] == plain["spec"]
+    assert abs(found["prediction"]["phi_deg"] - 13.5) < 0.1
+    for key, part in plain["parts"].items():
+        assert found["parts"][key]["sha256"] == part["sha256"], key

@@ -57,7 +57,7 @@ def design(ctx: click.Context, target_angle, target_volume, free_text, as_json, 
             spec = dataclasses.replace(spec, name=explicit_name)
         params = {p.name for p in build_cmd.params}
         values = {k: v for k, v in spec.to_dict().items() if k in params}
-        extra = {"parts": parts, "formats": formats, "out_dir": out_dir}
+        extra = {"parts": parts, "formats": formats, "out": out_dir}
         values.update({k: v for k, v in extra.items() if k in params and v is not None})
         ctx.invoke(build_cmd, **values)
 
