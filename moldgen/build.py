@@ -336,20 +336,23 @@ def _report(spec, lay, parts, formats, built, prediction, warnings) -> dict:
 
 
 def _plate_layout(items: list[tuple[str, Any]]) -> list[tuple[float, float]]:
-    """Shelf-pack footprints (name, stats) left to right in rows on the 223 mm plate."""
-    offsets = []
-    x = y = row_h = 0.0
-    width = C.ULTIMAKER2P_BUILD_MM[0]
-    gap = C.PLATE_GAP_MM
-    for _, st in items:
-        (x0, y0, _), (x1, y1, _) = st.bbox_min, st.bbox_max
-        w, h = x1 - x0, y1 - y0
-        if x > 0 and x + w > width:
-            x, y, row_h = 0.0, y + row_h + gap, 0.0
-        offsets.append((x - x0, y - y0))
-        x += w + gap
-        row_h = max(row_h, h)
-    return offsets
+    """Offsets (x, y) placing each object's footprint on the bed, via the plate packer
+    (:func:`moldgen.plate.arrange`, no rotation: the 3MF carries translations only). A design
+    whose parts do not fit one bed still gets its 3MF, objects in a row for the slicer to
+    arrange; ``--plate`` is the command that guarantees a printable single plate."""
+    from moldgen.plate import PlateError, arrange
+
+    boxes = [(st.bbox_min, st.bbox_max) for _, st in items]
+    sizes = {str(i): (x1 - x0, y1 - y0) for i, ((x0, y0, _), (x1, y1, _)) in enumerate(boxes)}
+    try:
+        layout = arrange(sizes, rotate=False)
+        corners = [(layout[str(i)].x, layout[str(i)].y) for i in range(len(items))]
+    except PlateError:
+        corners, x = [], 0.0
+        for w, _ in sizes.values():
+            corners.append((x, 0.0))
+            x += w + C.PLATE_SPACING_MM
+    return [(cx - x0, cy - y0) for (cx, cy), ((x0, y0, _), _) in zip(corners, boxes)]
 
 
 def _write(out: Path, spec, report: dict, parts, formats, built, t_start: float) -> None:

@@ -151,8 +151,6 @@ INLET_RIM_CLEARANCE_MM = 0.2
 #: vertices can no longer round to the same float32 point in the STL (which turns triangles
 #: into zero-area slivers and breaks watertightness when a slicer re-reads the file).
 MESH_SNAP_MM = 1e-4
-#: Gap between objects laid out on the 3MF build plate, mm.
-PLATE_GAP_MM = 5.0
 
 # --- Gripper assistor (printed in PLA) ----------------------------------------------------------
 #: Jaw and back thickness of the rim clip: six 0.4 mm lines, stiff in PLA.

@@ -77,3 +77,20 @@ def test_help_imports_nothing_heavy():
             "bad = [m for m in ('manifold3d', 'trimesh', 'moldgen.build', 'moldgen.geometry.kernel')"
             " if m in sys.modules]; assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_preview_writes_both_pictures(tmp_path):
+    """--preview: the channel layout (one closed path per channel outline, in a square view of
+    the 2R x 2R design) and the dome profile u_z(r), as well-formed SVG."""
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "p"
+    res = run("--template", "gripper", "--parts", "top", "--format", "stl", "--tolerance", "0.2",
+              "--out", str(out), "--preview")
+    assert res.exit_code == 0, res.output
+    assert "preview_layout.svg" in res.output
+    for name in ("preview_layout.svg", "preview_profile.svg"):
+        root = ET.parse(out / name).getroot()
+        assert root.tag.endswith("svg")
+        drawn = [e for e in root.iter() if e.tag.split("}")[-1] in ("path", "polyline", "polygon")]
+        assert drawn, f"{name} draws nothing"

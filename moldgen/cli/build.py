@@ -30,7 +30,11 @@ from moldgen.cli.options import design_options, fabrication_options, spec_from_o
 @click.option("--plate", is_flag=True,
               help="Also write all parts (every copy) arranged on one 223 x 223 mm bed: "
                    "<name>-plate.3mf and <name>-plate.stl.")
-def build(parts, formats, out, force, slice_=False, plate=False, **kwargs) -> None:
+@click.option("--preview", is_flag=True,
+              help="Also write the channel layout (top view) and the predicted dome profile "
+                   "u_z(r) as SVG pictures (preview_layout.svg, preview_profile.svg).")
+def build(parts, formats, out, force, slice_=False, plate=False, preview=False,
+          **kwargs) -> None:
     """Build the moulds of one design and write slicer-ready files.
 
     \b
@@ -53,6 +57,11 @@ def build(parts, formats, out, force, slice_=False, plate=False, **kwargs) -> No
             printprep.slice_parts(report, out_dir)
         printprep.save_report(report, out_dir)
         extra = printprep.summary_lines(report)
+    if preview:
+        from moldgen.preview import write_previews
+
+        pictures = write_previews(spec, out_dir)
+        extra.append("pictures: " + ", ".join(p.name for p in pictures.values()))
     click.echo("\n".join([summary(report, out_dir), *extra]))
 
 
