@@ -110,8 +110,6 @@ def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: lis
         return None
     if name is not None and rep.get("name") != name:
         return None
-    if "casting" not in rep:  # built before the casting sheet existed (issue 4)
-        return None
     files = rep.get("files")
     if not isinstance(files, dict) or not files:
         return None
@@ -205,26 +203,25 @@ def _finish(solid, part: str, expected_genus: int = 0) -> dict:
     return {"vertices": v32, "faces": faces, "stl": data, "stats": stats}
 
 
-def _build_top(spec, lay) -> dict:
-    from moldgen.geometry import moulds
-
-    m = moulds.top_mould(spec, lay)
-    out = _finish(m.solid, "top_mould")
+def _mould_entry(m, part: str) -> dict:
+    """Checked mesh of a mould plus its cavity and cast volume (measured and analytic)."""
+    out = _finish(m.solid, part)
     out["cavity"] = m.cavity
     out["cast_mm3"] = m.envelope_volume_mm3 - out["stats"].volume_mm3
     out["analytic_cast_mm3"] = m.analytic_cast_mm3
     return out
+
+
+def _build_top(spec, lay) -> dict:
+    from moldgen.geometry import moulds
+
+    return _mould_entry(moulds.top_mould(spec, lay), "top_mould")
 
 
 def _build_bottom(spec, lay) -> dict:
     from moldgen.geometry import moulds
 
-    m = moulds.bottom_mould(spec)
-    out = _finish(m.solid, "bottom_mould")
-    out["cavity"] = m.cavity
-    out["cast_mm3"] = m.envelope_volume_mm3 - out["stats"].volume_mm3
-    out["analytic_cast_mm3"] = m.analytic_cast_mm3
-    return out
+    return _mould_entry(moulds.bottom_mould(spec), "bottom_mould")
 
 
 def _build_assistor(spec, lay) -> dict:

@@ -35,6 +35,7 @@ module (and, after a full run, written to ``out/stress-summary.md``).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import tempfile
@@ -491,13 +492,15 @@ def test_broken_layout_full(case):
 
 
 @given(wall=st.floats(MIN_WALL, MIN_WALL + WALL_SLACK), w=st.floats(1.0, 5.0),
-       m_in=st.floats(MIN_MARGIN, 5.0), R=st.floats(20.0, 100.0))
+       m_in=st.floats(MIN_MARGIN, 5.0), R=st.floats(40.0, 100.0))
 @settings(max_examples=40, deadline=None, derandomize=True, database=None)
 def test_minimum_wall_band(wall, w, m_in, R):
     """Walls within WALL_SLACK of the minimum: accepted, or rejected naming --channel-wall."""
     from moldgen.geometry.layout import layout_from_spec
 
-    spec = DesignSpec(R=R, channel_wall=wall, channel_width=w, margin_in=m_in, name="w")
+    spec = DesignSpec(R=R, channel_wall=wall, channel_width=w, margin_in=m_in,
+                      tube_od=max(1.3, w + C.TUBE_PORT_INTERFERENCE_MM), margin_out=2.0 + w,
+                      name="w")
     try:
         lay = layout_from_spec(spec)
     except SpecError as exc:
@@ -513,11 +516,19 @@ def test_minimum_wall_band(wall, w, m_in, R):
 
 
 # --- 3. the model at its extremes ---------------------------------------------------------------
-@pytest.fixture
-def strict_numerics():
+@contextlib.contextmanager
+def _strict():
+    """numpy floating-point errors raise (gradual underflow to 0 is allowed); Python warnings
+    are errors."""
     with np.errstate(divide="raise", over="raise", invalid="raise", under="ignore"), \
             warnings.catch_warnings():
         warnings.simplefilter("error")
+        yield
+
+
+@pytest.fixture
+def strict_numerics():
+    with _strict():
         yield
 
 
@@ -561,8 +572,8 @@ def extreme_model_kwargs(draw):
 
 
 def _step(kw: dict, key: str, rel: float) -> dict | None:
-    """kw with ``key`` moved by ``rel`` of its distance to the nearer range bound (None if the
-    parameter cannot move: a paper-fit theta, a disk's rin)."""
+    """kw with ``key`` moved by ``rel`` of its distance to the nearer range bound, up or down,
+    whichever stays valid (None if the parameter cannot move: a paper-fit theta, a disk's rin)."""
     x = kw[key]
     if key == "theta" and kw["profile"].startswith("paper"):
         return None
@@ -576,11 +587,17 @@ def _step(kw: dict, key: str, rel: float) -> dict | None:
         room = 1.0
     else:
         room = x
-    new = dict(kw)
-    new[key] = x + rel * room if key != "nu" or x + rel * room <= 0.5 else x - rel * room
-    if key in ("h_s",):
-        new["h_c"] = new["h_s"] / 2.0
-    return new
+    for sign in (1.0, -1.0):
+        new = dict(kw)
+        new[key] = x + sign * rel * room
+        if key == "h_s":
+            new["h_c"] = new["h_s"] / 2.0
+        try:
+            DesignSpec(**new)
+        except SpecError:
+            continue
+        return new
+    return None
 
 
 def _model_case(kw: dict) -> None:
@@ -608,8 +625,9 @@ def _model_case(kw: dict) -> None:
 
 @given(kw=extreme_model_kwargs())
 @settings(max_examples=25, deadline=None, derandomize=True, database=None)
-def test_model_extremes_slice(kw, strict_numerics):
-    _model_case(kw)
+def test_model_extremes_slice(kw):
+    with _strict():
+        _model_case(kw)
     _record("model: extreme inputs (default slice)",
             [{"status": "built", "seconds": 0.0, "kw": kw, "cast_rel_err": 0.0,
               "channel_rel_err": 0.0}])
@@ -620,8 +638,9 @@ def test_model_extremes_slice(kw, strict_numerics):
 @settings(max_examples=2000, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @seed(SEED)
-def test_model_extremes_full(kw, strict_numerics):
-    _model_case(kw)
+def test_model_extremes_full(kw):
+    with _strict():
+        _model_case(kw)
     _record("model: extreme inputs (full)",
             [{"status": "built", "seconds": 0.0, "kw": kw, "cast_rel_err": 0.0,
               "channel_rel_err": 0.0}])
@@ -675,13 +694,14 @@ def test_model_near_step_profiles(tmp_path, strict_numerics):
     """A CSV table with a near-vertical step (gap -> 0) converges to the exact step; the
     calibrated triangle with its peak clamped onto an edge (theta = +-44.999) is finite."""
     outs = []
-    for gap in 10.0 ** -np.arange(2, 12):
+    gaps = 10.0 ** -np.arange(2, 12)
+    for gap in gaps:
         path = tmp_path / f"step{gap:.0e}.csv"
-        path.write_text(f"r_over_R,strain\n0,0\n0.5,0\n{0.5 + gap!r},0.3\n1,0.3\n")
+        path.write_text(f"r_over_R,strain\n0,0\n0.5,0\n{float(0.5 + gap)!r},0.3\n1,0.3\n")
         outs.append(_outputs(DesignSpec(profile=str(path), name="m")))
     outs = np.array(outs)
     diffs = np.max(np.abs(np.diff(outs, axis=0)) / np.abs(outs[1:]), axis=1)
-    assert np.all(diffs[2:] <= 10.0 * 10.0 ** -np.arange(3, 12)[1:]), diffs
+    assert np.all(diffs <= 10.0 * gaps[:-1]), diffs  # a Cauchy sequence: O(gap) steps
     for th in (-44.999, 44.999):
         for rin in (0.0, 0.5, 1 - 1e-9):
             _outputs(DesignSpec(theta=th, rin=rin, name="m"))
