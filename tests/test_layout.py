@@ -143,7 +143,14 @@ def test_random_layouts(spec):
     assert lay.turns >= 1
     assert lay.wall_min >= min(spec.channel_wall, C.MIN_SILICONE_WALL_MM) - 1e-6
     assert lay.h_min >= C.MIN_CHANNEL_MM
-    assert footprint_area(lay) == pytest.approx(analytic_footprint_area(lay), rel=1e-4)
+    # The sampled band converges to w L + bend + port at second order in the chord tolerance
+    # (measured: 6.5e-4, 1.8e-4, 5.3e-5, 1.3e-5 at 0.2, 0.1, 0.05, 0.025 mm on an R = 20 disk
+    # whose inner edge is at r = 3 mm), hence 0.5 (tol / r_inner)^2, on top of 1e-4 for the
+    # bend term of the analytic area (mean width x arc length; measured <= 3.3e-5 when the
+    # width blends from 1 to 1.7 mm over a 1.3 mm bend).
+    r_inner = lay.r_start - lay.width / 2
+    rel = 1e-4 + 0.5 * (spec.tolerance / r_inner) ** 2
+    assert footprint_area(lay) == pytest.approx(analytic_footprint_area(lay), rel=rel)
     verts, faces = L.sweep_mesh(L.rib_sections(lay))
     from moldgen import checks
 

@@ -291,17 +291,28 @@ def _fail_text(recs: list[dict]) -> str:
     return f"{len(recs)} design(s) failed, {len(kinds)} kind(s):\n" + "\n".join(lines)
 
 
-def draw_specs(n: int, rng_seed: int, **strategy_kw) -> list[dict]:
+def geometry_key(kw: dict) -> tuple:
+    """What makes two drawn designs different moulds (hypothesis re-uses values a lot)."""
+    return tuple(round(float(kw[k]), 9) for k in ("R", "rin", "channel_width", "tube_od",
+                                                  "theta", "tolerance"))
+
+
+def draw_specs(n: int, rng_seed: int, max_draws: int = 6000, **strategy_kw) -> list[dict]:
     """n keyword dicts drawn by hypothesis from :func:`feasible_kwargs` (generate phase only,
-    fixed seed: the same list every run)."""
+    fixed seed: the same list every run), each a different mould (:func:`geometry_key`):
+    hypothesis deliberately draws near-copies of earlier examples, so it is asked for up to
+    ``max_draws`` and the first n distinct ones are kept."""
     drawn: list[dict] = []
+    seen: set[tuple] = set()
 
     @seed(rng_seed)
-    @settings(max_examples=n, deadline=None, database=None, phases=[Phase.generate],
+    @settings(max_examples=max_draws, deadline=None, database=None, phases=[Phase.generate],
               suppress_health_check=list(HealthCheck))
     @given(feasible_kwargs(**strategy_kw))
     def collect(kw):
-        drawn.append(kw)
+        if len(drawn) < n and geometry_key(kw) not in seen:
+            seen.add(geometry_key(kw))
+            drawn.append(kw)
 
     collect()
     return drawn
@@ -321,9 +332,9 @@ def test_valid_designs_slice(kw):
 
 @pytest.mark.slow
 def test_valid_designs_full():
-    """>= 1000 drawn designs over the whole valid box, built in a process pool."""
+    """>= 1000 distinct drawn designs over the whole valid box, built in a process pool."""
     specs = draw_specs(N_VALID, SEED)
-    assert len(specs) == N_VALID
+    assert len(specs) == N_VALID, f"hypothesis drew only {len(specs)} distinct designs"
     jobs = int(os.environ.get("MOLDGEN_STRESS_JOBS", min(os.cpu_count() or 1, 4)))
     t0 = time.perf_counter()
     if jobs > 1:
@@ -686,8 +697,8 @@ def test_model_limits(profile, strict_numerics):
     ser = _series(lambda g: DesignSpec(**base, rin=1.0 - g), gaps)
     assert np.all(ser > 0)
     slopes = np.diff(np.log(ser), axis=0) / np.diff(np.log(gaps))[:, None]
-    np.testing.assert_allclose(slopes[-3:], np.tile(powers / powers * [0, 0, 1, 1, 2, 2],
-                                                    (3, 1)), atol=1e-3)
+    ring = np.array([0.0, 0.0, 1.0, 1.0, 2.0, 2.0])  # phi ~ 1, height ~ gap, V ~ gap^2
+    np.testing.assert_allclose(slopes[-3:], np.tile(ring, (3, 1)), atol=1e-3)
 
 
 def test_model_near_step_profiles(tmp_path, strict_numerics):
