@@ -19,7 +19,8 @@ every command alike):
 
 Targets (issue 6): ``predict`` and ``--help`` import neither manifold3d nor trimesh; a full
 gripper build (both moulds, three assistors, 3MF, JSON) within 1.3x the bare one-part script.
-The script prints figures and PASS/MISS lines; it never fails on a time.
+The script prints figures and PASS/MISS lines; it never fails on a time, only (exit code 1)
+when --help or predict imports manifold3d or trimesh.
 """
 
 from __future__ import annotations
@@ -284,7 +285,8 @@ def main(argv=None) -> int:
         print(f"(benchmark wall time {time.perf_counter() - t_bench:.0f} s)")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return 0
+    # the import target is a fact about the code, not a timing: fail the script if it breaks
+    return 0 if ok_light else 1
 
 
 if __name__ == "__main__":

@@ -313,7 +313,7 @@ def bench_throughput(quick: bool = False) -> str:
     rows.append(["predict(spec), one design per call", f"{base:,.0f}", "1"])
     rows.append([f"predict_many calibrated, {n:,} designs (throughput())", f"{rate_cal:,.0f}",
                  f"{rate_cal / base:,.0f}"])
-    rows.append([f"predict_many calibrated, theta -5..5, validate=True", f"{n / t_val:,.0f}",
+    rows.append(["predict_many calibrated, theta -5..5, validate=True", f"{n / t_val:,.0f}",
                  f"{n / t_val / base:,.0f}"])
     rows.append([f"predict_many uniform, {n:,} designs", f"{n / t_uni:,.0f}",
                  f"{n / t_uni / base:,.0f}"])

@@ -26,14 +26,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import io
 import math
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO, fmt_err, fmt_time, machine, median, table, versions  # noqa: E402
+from _common import REPO, fmt_err, fmt_time, machine, table, versions  # noqa: E402
 
 TOLERANCES = (0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002)
 TEMPLATES = ("swimmer", "adhesion", "gripper")

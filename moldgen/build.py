@@ -122,12 +122,22 @@ def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: lis
 
 # --- preflight ---------------------------------------------------------------------------------
 def preflight(spec: DesignSpec, parts: list[str]) -> None:
-    """Reject, before any CSG, moulds that cannot fit the Ultimaker 2+ build volume."""
+    """Reject, before any CSG, parts that cannot fit the Ultimaker 2+ build volume."""
+    bx, by, bz = C.ULTIMAKER2P_BUILD_MM
+    if "assistor" in parts:
+        from moldgen.geometry.assistor import extent
+
+        ax, ay, az = extent(spec)
+        longest = max(ax, ay)
+        if longest > max(bx, by) or min(ax, ay) > min(bx, by) or az > bz:
+            raise SpecError("--finger-length", spec.finger_length,
+                            f"an assistor that fits the Ultimaker 2+ ({bx:g} x {by:g} x {bz:g} "
+                            f"mm); it would be {longest:.1f} mm long",
+                            "shorten --finger-length (the clip also grows with --hs, --hf)")
     if "top" not in parts and "bottom" not in parts:
         return
     from moldgen.geometry.moulds import mould_extent
 
-    bx, by, bz = C.ULTIMAKER2P_BUILD_MM
     ext = mould_extent(spec)
     for p in ("top", "bottom"):
         if p not in parts:

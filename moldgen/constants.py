@@ -35,6 +35,9 @@ FINEST_LAYER_MM = 0.06
 MIN_SILICONE_ROOF_MM = 1.5
 MIN_SILICONE_WALL_MM = 1.5
 MIN_SILICONE_MARGIN_MM = 1.5
+#: Smallest cut-out radius of an annulus, mm: its core is a printed post, and a post under 2 mm
+#: across (five 0.4 mm lines) neither prints solid nor survives demoulding.
+MIN_CORE_RADIUS_MM = 1.0
 #: Channel narrower/lower than this does not demould cleanly from an FDM rib.
 MIN_CHANNEL_MM = 1.0
 

@@ -132,7 +132,7 @@ class DesignSpec:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise SpecError(label, value, f"a number in {rng}")
             if f.type in ("int", int):
-                if float(value) != int(value):
+                if not math.isfinite(value) or float(value) != int(value):
                     raise SpecError(label, value, f"a whole number in {rng}")
                 object.__setattr__(self, f.name, int(value))
             else:

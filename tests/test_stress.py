@@ -2,11 +2,11 @@
 its extremes.
 
 Marked ``slow`` (deselected by the default run, see pyproject ``addopts``); a small slice of each
-part runs by default. Full run (a few minutes to ~20 on 2 cores)::
+part runs by default (~5 s). Full run (~5 minutes with 2 worker processes on 2 cores)::
 
     python -m pytest -m slow tests/test_stress.py
 
-1. **Valid designs** (>= 1000): R 10-100 mm, R_in/R 0-0.8, theta -5..5 deg, every thickness,
+1. **Valid designs** (1050 distinct moulds, >= 1000 must build): R 10-100 mm, R_in/R 0-0.8, theta -5..5 deg, every thickness,
    width, margin, draft, wall and count across its spec range, chord tolerance 0.2-0.005 mm
    (log-uniform). The strategy draws each parameter inside bounds derived from the layout
    rules (see :func:`feasible_kwargs`), so nearly every draw is buildable; a design the spec or
@@ -42,6 +42,7 @@ import tempfile
 import time
 import traceback
 import warnings
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +52,7 @@ from hypothesis import strategies as st
 
 from moldgen import constants as C
 from moldgen.errors import SpecError
-from moldgen.spec import MODEL_NAMES, DesignSpec, fields
+from moldgen.spec import MODEL_NAMES, DesignSpec
 
 REPO = Path(__file__).resolve().parents[1]
 SEED = 20261213
@@ -724,8 +725,9 @@ def _summary_text() -> str:
              "|:------|------:|-------------:|---------------------:|-------:|-----:|"]
     for g, s in STATS.items():
         t = s.get("wall", s["seconds"])
+        shown = f"{t:.1f} s" if t > 0 else "-"
         lines.append(f"| {g} | {s['drawn']} | {s['built']} | {s['rejected']} | {s['failed']} | "
-                     f"{t:.1f} s |")
+                     f"{shown} |")
     out = ["\n".join(lines)]
     for g, s in STATS.items():
         if s["params"] and "valid designs" in g:
@@ -757,9 +759,15 @@ def _summary(request):
         return
     text = _summary_text()
     rep = request.config.pluginmanager.getplugin("terminalreporter")
+    capman = request.config.pluginmanager.getplugin("capturemanager")
     if rep is not None:
-        rep.write_sep("-", "stress summary (tests/test_stress.py)")
-        rep.write_line(text)
+        # past the output capture, like capsys.disabled(): the summary shows on passing runs too
+        ctx = capman.global_and_fixture_disabled() if capman is not None else \
+            contextlib.nullcontext()
+        with ctx:
+            rep.write_line("")
+            rep.write_sep("-", "stress summary (tests/test_stress.py)")
+            rep.write_line(text)
     if "valid designs (full)" in STATS:
         out = REPO / "out"
         out.mkdir(exist_ok=True)

@@ -48,6 +48,13 @@ def profile(spec) -> list[np.ndarray]:
     return [upper, lower, back, finger, tip]
 
 
+def extent(spec) -> tuple[float, float, float]:
+    """Bounding extents (x, y, z) of one assistor as printed, mm, without any CSG."""
+    rects = np.concatenate(profile(spec))
+    span = rects.max(axis=0) - rects.min(axis=0)
+    return float(span[0]), float(span[1]), float(C.ASSISTOR_WIDTH_MM)
+
+
 def assistor(spec) -> K.Manifold:
     """One assistor, profile on the bed (z = 0), extruded to ASSISTOR_WIDTH_MM, centred in x/y."""
     part = "assistor"

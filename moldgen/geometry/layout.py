@@ -207,6 +207,11 @@ def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayo
     """
     w = spec.channel_width
     R, R_in = spec.R, spec.R_in
+    if spec.is_annulus and R_in < C.MIN_CORE_RADIUS_MM:
+        raise SpecError("--rin", spec.rin,
+                        f"0 (a disk) or a cut-out radius R_in >= {C.MIN_CORE_RADIUS_MM:g} mm "
+                        f"(here R_in = {R_in:.3g} mm): the core is a printed post",
+                        f"use --rin 0 or >= {C.MIN_CORE_RADIUS_MM / R:.3g}")
     r_start = R_in + spec.margin_in + w / 2.0
     r_end = R - spec.margin_out - w / 2.0
     pitch = _pitch_for_wall(r_start, r_end, w, spec.channel_wall)
@@ -587,13 +592,19 @@ def sweep_mesh(sections: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     verts = sections.reshape(-1, 3)
     idx = np.arange(4 * n).reshape(n, 4)
     faces = []
+    # Quads whose corners twist (height and width change along the inlet bend) are not planar;
+    # splitting every one along the same diagonal biases the enclosed volume at first order in
+    # the step, alternating the diagonal segment by segment cancels that bias.
+    odd = (np.arange(n - 1) % 2).astype(bool)[:, None]
     for j in range(4):
         a = idx[:-1, j]
         b_ = idx[1:, j]
         c = idx[1:, (j + 1) % 4]
         d = idx[:-1, (j + 1) % 4]
-        faces.append(np.column_stack([a, b_, c]))
-        faces.append(np.column_stack([a, c, d]))
+        t1 = np.where(odd, np.column_stack([a, b_, d]), np.column_stack([a, b_, c]))
+        t2 = np.where(odd, np.column_stack([b_, c, d]), np.column_stack([a, c, d]))
+        faces.append(t1)
+        faces.append(t2)
     s, e = idx[0], idx[-1]
     faces.append(np.array([[s[0], s[1], s[2]], [s[0], s[2], s[3]]]))
     faces.append(np.array([[e[0], e[2], e[1]], [e[0], e[3], e[2]]]))

@@ -96,7 +96,8 @@ def bottom_mould(spec) -> MouldPart:
 
 def mould_extent(spec) -> dict[str, tuple[float, float, float]]:
     """Analytic bounding extents of the moulds (for a build-volume check before any CSG)."""
-    W, F = spec.mould_wall, spec.mould_floor
+    # + tolerance: circle vertices sit on the area-equal radius, slightly outside the true one
+    W, F = spec.mould_wall + spec.tolerance, spec.mould_floor
     d_top = 2.0 * (spec.R + W)
     d_bot = 2.0 * (spec.R + spec.bond_margin + W)
     return {"top_mould": (d_top, d_top, F + spec.h_s),

@@ -1,0 +1,43 @@
+"""Designs the full stress run (tests/test_stress.py, -m slow) found failing, kept as fast tests:
+each must now be rejected up front with a SpecError naming the parameter, or build cleanly."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from moldgen.build import build_design
+from moldgen.errors import SpecError
+from moldgen.spec import DesignSpec
+
+
+def test_tiny_cut_out_is_a_spec_error_not_a_kernel_failure(tmp_path):
+    with pytest.raises(SpecError) as err:
+        build_design(DesignSpec(R=42.7, rin=3e-12), tmp_path / "x")
+    assert err.value.param == "--rin"
+    assert not (tmp_path / "x").exists()
+
+
+def test_assistor_longer_than_the_bed_is_rejected_before_csg(tmp_path):
+    spec = DesignSpec(R=40, rin=0.5, finger_length=150, h_s=40, h_c=20, h_f=60)
+    with pytest.raises(SpecError) as err:
+        build_design(spec, tmp_path / "x", parts="assistor")
+    assert err.value.param == "--finger-length"
+
+
+def test_mould_just_under_the_bed_accounts_for_tessellation(tmp_path):
+    # nominal diameter 2 (R + wall) = 222.98 mm; the tessellated rim reaches past it
+    R = 222.98 / 2 - 2.4
+    with pytest.raises(SpecError) as err:
+        build_design(DesignSpec(R=R, tolerance=0.2), tmp_path / "x",
+                     parts="bottom")
+    assert err.value.param == "--R"
+
+
+@pytest.mark.parametrize("field", ["n_assistors", "n_fins"])
+@pytest.mark.parametrize("value", [math.nan, math.inf])
+def test_non_finite_int_fields_are_spec_errors(field, value):
+    with pytest.raises(SpecError) as err:
+        DesignSpec(**{field: value})
+    assert err.value.param in ("--assistors", "--fins")
