@@ -25,7 +25,9 @@ PAPER_BOND_C, PAPER_BOND_H = 70.0, 1.0
 ULTIMAKER2P_BUILD_MM = (223.0, 223.0, 205.0)
 #: Standard nozzle; three lines make the thinnest wall/floor we accept.
 NOZZLE_MM = 0.4
-MIN_MOULD_WALL_MM = 3 * NOZZLE_MM  # 1.2 mm: three extrusion lines
+#: 1.2 mm, three extrusion lines; rounded because 3 * 0.4 is 1.2000000000000002 in floating
+#: point, which would reject a typed --mould-wall 1.2.
+MIN_MOULD_WALL_MM = round(3 * NOZZLE_MM, 9)
 #: Finest layer height the Ultimaker 2+ prints; no point in a chord tolerance far below it.
 FINEST_LAYER_MM = 0.06
 
@@ -42,9 +44,10 @@ MIN_CORE_RADIUS_MM = 1.0
 MIN_CHANNEL_MM = 1.0
 
 # --- Tessellation ---------------------------------------------------------------------------
-#: Default chord tolerance (max deviation of a facet from the true surface). Set at the knee of
-#: the run-time/error curve (benchmarks/tessellation.py); 0.05 mm is below the 0.06 mm finest
-#: layer and an eighth of the nozzle width.
+#: Default chord tolerance (max deviation of a facet from the true surface). It is the knee of
+#: the run-time/error curve of benchmarks/tessellation.py (docs/benchmarks.md: measured max
+#: deviation 0.033 mm, 1.5x the time of 0.2 mm, where 0.002 mm costs 6x) and the coarsest
+#: tolerance whose deviation stays under the Ultimaker 2+'s 0.06 mm finest layer.
 DEFAULT_CHORD_TOL_MM = 0.05
 CHORD_TOL_RANGE_MM = (0.001, 1.0)
 

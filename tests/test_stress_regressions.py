@@ -41,3 +41,23 @@ def test_non_finite_int_fields_are_spec_errors(field, value):
     with pytest.raises(SpecError) as err:
         DesignSpec(**{field: value})
     assert err.value.param in ("--assistors", "--fins")
+
+
+def test_wide_oblique_port_reaches_the_rim_across_its_width():
+    """A port much wider than the channel meets the rim obliquely: every line across its width
+    must reach the rim (else the inlet is half closed and the channel volume falls short by
+    1.3 %, as the stress run found). Channel volume by CSG vs the analytic band integral."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from mould_helpers import measured_channel_volume, rel
+
+    from moldgen import constants as C
+    from moldgen.geometry.layout import layout_from_spec
+
+    spec = DesignSpec(R=45.0, theta=-3.7062, h_s=22.9113, h_c=4.66765, channel_width=8.0,
+                      channel_wall=1.60987, margin_in=1.63585, margin_out=22.7682,
+                      tube_od=19.1933, mould_wall=1.2, mould_floor=19.98, tolerance=0.05)
+    lay = layout_from_spec(spec)
+    assert rel(measured_channel_volume(spec, lay), lay.volume) < C.VOLUME_RTOL

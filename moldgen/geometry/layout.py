@@ -180,9 +180,18 @@ class ChannelLayout:
         d = n
         m = -t
         reach = self.R + self.wall_reach
+        # Every line across the port's width must reach the circle r = reach, not only the
+        # centreline: a wide port meets the curved rim obliquely, and a port cut off short on
+        # one side leaves the inlet half-closed. The distance along d from s0 + u m to that
+        # circle is concave in u (m is normal to d), largest at u* = -s0.m clipped to the port.
+        # The rib is then clipped by the cylinder r <= reach (moulds.rib), so it never runs
+        # further into the wall than wall_reach.
         q = float(np.dot(s0, d))
-        length = -q + math.sqrt(q * q - float(np.dot(s0, s0)) + reach * reach)
-        return s0, d, m, length
+        half = self.port / 2.0
+        u_star = min(max(-float(np.dot(s0, m)), -half), half)
+        far = s0 + u_star * m
+        length = -q + math.sqrt(q * q - float(np.dot(far, far)) + reach * reach)
+        return s0, d, m, length + C.CSG_OVERLAP_MM
 
     def blend(self, psi):
         """0 at the start of the bend, 1 at its end (linear in arc length)."""

@@ -39,7 +39,11 @@ class MouldPart:
 def rib(lay: ChannelLayout, part: str = "top_mould") -> K.Manifold:
     """The channel's negative (spiral + bend + port), z = 0 on the cavity floor."""
     verts, faces = sweep_mesh(rib_sections(lay, embed=C.CSG_OVERLAP_MM))
-    return K.from_arrays(verts, faces, part, "rib sweep")
+    swept = K.from_arrays(verts, faces, part, "rib sweep")
+    # the port end follows the rim: clip at r = R + wall_reach (see ChannelLayout.port_line)
+    z0, z1 = -2 * C.CSG_OVERLAP_MM, float(verts[:, 2].max()) + C.CSG_OVERLAP_MM
+    reach = K.cylinder(lay.R + lay.wall_reach, z0, z1, lay.tol, part, "port reach cylinder")
+    return K.intersection(swept, reach, part, "rib ^ port reach")
 
 
 def _cup(radius: float, depth: float, spec, part: str, core_radius: float
