@@ -157,6 +157,10 @@ INLET_RIM_CLEARANCE_MM = 0.2
 #: vertices can no longer round to the same float32 point in the STL (which turns triangles
 #: into zero-area slivers and breaks watertightness when a slicer re-reads the file).
 MESH_SNAP_MM = 1e-4
+#: Fewest sections of the inlet bend. Its width and height blend from the channel's to the
+#: port's; at coarse tolerances a handful of ruled segments misses that blend by > 0.2 % of the
+#: channel volume (stress run: 0.22 % at 0.175 mm, width 1 -> 12 mm); with 12 it was 0.10 %.
+BEND_MIN_SECTIONS = 12
 
 # --- Gripper assistor (printed in PLA) ----------------------------------------------------------
 #: Jaw and back thickness of the rim clip: six 0.4 mm lines, stiff in PLA.

@@ -545,7 +545,10 @@ def rib_sections(lay: ChannelLayout, embed: float = C.CSG_OVERLAP_MM):
     ps, _, ns, ks = lay.spiral_frame(phi)
     rho_b = lay.bend_radius
     w_max = max(lay.width, lay.port)
-    nb = max(2, math.ceil((math.pi / 2) / turn_step(rho_b + w_max / 2.0, lay.tol)))
+    # at least BEND_MIN_SECTIONS: the bend's width and height change along it, and with only
+    # a few ruled segments that blend, not the chord error, dominates its volume error
+    nb = max(C.BEND_MIN_SECTIONS,
+             math.ceil((math.pi / 2) / turn_step(rho_b + w_max / 2.0, lay.tol)))
     psi = np.linspace(0.0, math.pi / 2, nb + 1)[1:]
     pb, _, nb_, kb = lay.bend_frame(psi)
     s0, d, m, length = lay.port_line()
