@@ -161,6 +161,12 @@ MESH_SNAP_MM = 1e-4
 #: port's; at coarse tolerances a handful of ruled segments misses that blend by > 0.2 % of the
 #: channel volume (stress run: 0.22 % at 0.175 mm, width 1 -> 12 mm); with 12 it was 0.10 %.
 BEND_MIN_SECTIONS = 12
+#: The rib (spiral, bend, port) is sampled no coarser than this fraction of the spiral's inner
+#: edge radius. The swept band's volume error is ~0.16 (tol / r_inner)^2 (measured, see
+#: tests/test_layout.py); on a small disk (inner edge ~1.5 mm) a 0.17 mm tolerance gave 0.23 %,
+#: over the 0.2 % the report promises; with 1/16 that case measures 0.14 %. Typical designs
+#: (inner edge >= 3 mm) are unaffected at the default 0.05 mm.
+RIB_TOL_PER_INNER_RADIUS = 1.0 / 16.0
 
 # --- Gripper assistor (printed in PLA) ----------------------------------------------------------
 #: Jaw and back thickness of the rim clip: six 0.4 mm lines, stiff in PLA.

@@ -242,7 +242,8 @@ def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayo
         R=R, R_in=R_in, h_s=spec.h_s, width=w, wall=spec.channel_wall, pitch=pitch,
         r_start=r_start, r_end=r_end, h_c=spec.h_c, tan_theta=tan_theta, tan_draft=tan_draft,
         port=port, bend_radius=C.INLET_BEND_RADIUS_FACTOR * max(w, port),
-        wall_reach=C.INLET_WALL_PENETRATION * spec.mould_wall, tol=spec.tolerance,
+        wall_reach=C.INLET_WALL_PENETRATION * spec.mould_wall,
+        tol=min(spec.tolerance, C.RIB_TOL_PER_INNER_RADIUS * (r_start - w / 2.0)),
         turns=turns, phi_end=2.0 * math.pi * turns)
 
     # --- folding offsets (curvature radius < w/2), worst at the inner end ---
