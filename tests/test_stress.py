@@ -120,12 +120,12 @@ def feasible_kwargs(draw, tol_range=(0.005, 0.2), R_range=(10.0, 100.0), typical
     inner margin, then tilt, thicknesses and draft from the radial span that is left.
 
     ``typical`` narrows the box to everyday designs (channel 2-5 mm, tube port at most 1.5 mm
-    wider than the channel, R_in >= 0.5 mm or a disk, h_s <= 30 mm, h_f <= 10 mm): the default
+    wider than the channel, a disk or R_in >= MIN_CORE_RADIUS_MM, h_s <= 30 mm, h_f <= 10 mm): the default
     run's slice, which must stay green while the full run reports the extremes.
     """
     R = _u(draw, *R_range)
     rin_hi = min(0.8, 1.0 - (_s_min() + 0.5) / R)
-    rin_lo = 0.5 / R if typical else 0.0
+    rin_lo = C.MIN_CORE_RADIUS_MM / R  # smaller cut-outs are rejected (the core is a printed post)
     rin = draw(st.one_of(st.just(0.0), st.floats(rin_lo, max(rin_lo, rin_hi), allow_nan=False)))
     S0 = R * (1.0 - rin)
     A = PITCH_ALLOWANCE
@@ -173,13 +173,22 @@ def feasible_kwargs(draw, tol_range=(0.005, 0.2), R_range=(10.0, 100.0), typical
     draft = draw(st.one_of(st.just(0.0), st.floats(0.0, max(draft_hi, 0.0), allow_nan=False)))
     bond_margin = draw(st.one_of(st.just(0.0), st.floats(0.0, min(20.0, HALF_BED - R - 1.3))))
     mould_wall = _u(draw, C.MIN_MOULD_WALL_MM, min(20.0, HALF_BED - R - bond_margin - 0.01))
+    h_f = _logu(draw, 0.01, 10.0 if typical else 100.0)
+    clearance = _u(draw, 0.0, 2.0)
+    # the assistor (clip + finger) must fit the bed: longest finger that does, from its extent
+    from types import SimpleNamespace
+
+    from moldgen.geometry.assistor import extent
+
+    clip = max(extent(SimpleNamespace(h_s=h_s, h_f=h_f, clearance=clearance,
+                                      finger_length=0.0))[:2])
+    finger_hi = min(150.0, 2.0 * HALF_BED - clip - 0.5)
     return dict(
-        R=R, rin=rin, theta=theta, h_s=h_s, h_c=h_c,
-        h_f=_logu(draw, 0.01, 10.0 if typical else 100.0),
+        R=R, rin=rin, theta=theta, h_s=h_s, h_c=h_c, h_f=h_f,
         channel_width=w, channel_wall=wall, margin_in=m_in, margin_out=m_out, tube_od=tube_od,
         draft=draft, bond_margin=bond_margin, mould_wall=mould_wall,
         mould_floor=_u(draw, C.MIN_MOULD_WALL_MM, 20.0),
-        clearance=_u(draw, 0.0, 2.0), finger_length=_u(draw, 5.0, 150.0),
+        clearance=clearance, finger_length=_u(draw, 5.0, max(5.0, finger_hi)),
         n_assistors=draw(st.integers(-1, 12)), n_fins=draw(st.integers(0, 24)),
         tolerance=_logu(draw, *tol_range),
         nu=_u(draw, 0.0, 0.5), strain=_u(draw, 0.01, 1.0),
