@@ -187,6 +187,15 @@ def stderr_errors(text: str) -> list[str]:
     return [ln.strip() for ln in text.splitlines() if "[ERROR]" in ln]
 
 
+def _words(code: list[str]):
+    """(letter, value) of a G-code command's parameter words; non-numeric words are skipped."""
+    for w in code[1:]:
+        try:
+            yield w[:1], float(w[1:])
+        except ValueError:
+            continue
+
+
 def scan_gcode(path: str | os.PathLike, volume: Sequence[float] = C.ULTIMAKER2P_BUILD_MM,
                eps: float = C.GCODE_VOLUME_EPS_MM) -> GcodeStats:
     """Layers with extrusion, extrusion bbox and moves outside ``[0, volume]`` (mm).
@@ -222,12 +231,7 @@ def scan_gcode(path: str | os.PathLike, volume: Sequence[float] = C.ULTIMAKER2P_
                 cmd = code[0]
                 if cmd in ("G0", "G1", "G00", "G01"):
                     nx, ny, nz, ne = x, y, z, None
-                    for w in code[1:]:
-                        k = w[:1]
-                        try:
-                            v = float(w[1:])
-                        except ValueError:
-                            continue
+                    for k, v in _words(code):
                         if k == "X":
                             nx = v if abs_xyz or x is None else x + v
                         elif k == "Y":
@@ -272,12 +276,7 @@ def scan_gcode(path: str | os.PathLike, volume: Sequence[float] = C.ULTIMAKER2P_
                             bz1 = zz
                     x, y, z = nx, ny, nz
                 elif cmd == "G92":
-                    for w in code[1:]:
-                        k = w[:1]
-                        try:
-                            v = float(w[1:])
-                        except ValueError:
-                            continue
+                    for k, v in _words(code):
                         if k == "E":
                             e = v
                         elif k == "X":
