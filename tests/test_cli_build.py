@@ -31,16 +31,14 @@ def test_acceptance_annulus(tmp_path):
 
 
 @pytest.mark.parametrize("template", ["swimmer", "adhesion", "gripper"])
-def test_templates(tmp_path, template):
-    with CliRunner().isolated_filesystem(temp_dir=tmp_path):
-        res = CliRunner().invoke(main, ["build", "--template", template])
-        assert res.exit_code == 0, res.output
-        from pathlib import Path
-
-        out = Path("out") / template  # default out/<design-name>/
-        assert (out / "report.json").is_file()
-        rep = json.loads((out / "report.json").read_text())
-        assert rep["spec"]["name"] == template
+def test_templates(tmp_path, template, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = CliRunner().invoke(main, ["build", "--template", template])
+    assert res.exit_code == 0, res.output
+    out = tmp_path / "out" / template  # default out/<design-name>/
+    assert (out / "report.json").is_file()
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["spec"]["name"] == template
 
 
 @pytest.mark.parametrize("args, param", [
