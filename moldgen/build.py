@@ -110,14 +110,7 @@ def up_to_date_report(out_dir: Path, digest: str, parts: list[str], formats: lis
         return None
     if name is not None and rep.get("name") != name:
         return None
-    files = rep.get("files")
-    if not isinstance(files, dict) or not files:
-        return None
-    for name, sha in files.items():
-        p = out_dir / name
-        if not p.is_file() or export.sha256_file(p) != sha:
-            return None
-    return rep
+    return rep if export.files_intact(out_dir, rep.get("files")) else None
 
 
 # --- preflight ---------------------------------------------------------------------------------

@@ -434,17 +434,9 @@ def check_design(root: str | os.PathLike, did: str, parts: Sequence[str] | None 
         return None
     if preview and not row.get("preview"):
         return None
-    manifest = row.get("manifest")
-    if not isinstance(manifest, dict) or not manifest:
-        return None
-    for rel, digest in manifest.items():
-        p = d / rel
-        try:
-            if not p.is_file() or sha256_file(p) != digest:
-                return None
-        except OSError:
-            return None
-    return row
+    from moldgen.export import files_intact
+
+    return row if files_intact(d, row.get("manifest")) else None
 
 
 def _norm_list(xs: Sequence[str] | None) -> list[str] | None:

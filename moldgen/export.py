@@ -72,6 +72,18 @@ def sha256_bytes(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def files_intact(root: str | os.PathLike, manifest: Any) -> bool:
+    """Whether every file of ``manifest`` (relative path -> sha256) exists under ``root`` with
+    that digest; an empty or malformed manifest is not intact."""
+    if not isinstance(manifest, dict) or not manifest:
+        return False
+    try:
+        return all((Path(root) / rel).is_file() and sha256_file(Path(root) / rel) == digest
+                   for rel, digest in manifest.items())
+    except OSError:
+        return False
+
+
 def sha256_file(path: str | os.PathLike) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as fh:
