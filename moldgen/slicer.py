@@ -253,27 +253,15 @@ def scan_gcode(path: str | os.PathLike, volume: Sequence[float] = C.ULTIMAKER2P_
                         pts = [(nx, ny, zz)]
                         if x is not None and y is not None:
                             pts.append((x, y, zz))
-                        bad = False
-                        for px, py, pz in pts:
-                            if px < lo or px > hx or py < lo or py > hy or pz < lo or pz > hz:
-                                bad = True
-                        if bad:
+                        if any(not (lo <= px <= hx and lo <= py <= hy and lo <= pz <= hz)
+                               for px, py, pz in pts):
                             st.outside += 1
                             if len(st.first_outside) < 3:
                                 st.first_outside.append(
                                     f"line {lineno}: X{nx:g} Y{ny:g} Z{zz:g}")
-                        if nx < bx0:
-                            bx0 = nx
-                        if nx > bx1:
-                            bx1 = nx
-                        if ny < by0:
-                            by0 = ny
-                        if ny > by1:
-                            by1 = ny
-                        if zz < bz0:
-                            bz0 = zz
-                        if zz > bz1:
-                            bz1 = zz
+                        bx0, bx1 = min(bx0, nx), max(bx1, nx)
+                        by0, by1 = min(by0, ny), max(by1, ny)
+                        bz0, bz1 = min(bz0, zz), max(bz1, zz)
                     x, y, z = nx, ny, nz
                 elif cmd == "G92":
                     for k, v in _words(code):
