@@ -362,6 +362,43 @@ def test_pressure_control_stops_at_the_limit_point(neo_wide):
     assert s.limit_point["face"] == "bottom"
 
 
+def test_volume_control_stops_before_an_unresolved_state():
+    """Past its limit point a ballooning floor thins until its elements' chords cross (or it
+    meets another skin): the run stops there and says so, and the last state it reports is
+    still a simple (resolved) section -- checked by a brute-force segment test."""
+    from test_simulate_crossing import _brute
+
+    spec = DesignSpec(R=20.0, theta=-1.5, name="small", strain_limiter="none")
+    s = simulate(spec, volumes=list(range(0, 44, 4)), h=1.5)
+    assert s.limit_point is not None
+    assert s.steps[-1].input_volume_ml > s.limit_point["input_volume_ml"]
+    assert s.stopped.startswith("unresolved: the deformed section's boundary crosses itself")
+    assert "--mesh-size" in s.stopped
+    assert _brute(s.steps[-1].outline) == 0
+
+
+@pytest.mark.slow
+def test_volume_control_finds_the_snap_through():
+    """The swimmer without its sheet (the whole-curve material): past the limit point the
+    rings' floors share the air unevenly until the path's input volume folds back -- the
+    two-balloon instability -- which the arc-length continuation detects (issue 17 item 2)."""
+    s = simulate(SWIMMER_SOLID, volumes=list(range(0, 210, 10)))
+    lp = s.limit_point
+    assert lp is not None and lp["face"] == "bottom"
+    assert len(s.snaps) == 1
+    snap = s.snaps[0]
+    last = s.steps[-1]
+    # the snap starts from the last state reported, past the limit point, and the path it
+    # follows from there loses volume first (the fold)
+    assert snap["input_volume_ml"] == pytest.approx(last.input_volume_ml, rel=1e-9)
+    assert snap["from"]["pressure_kpa"] == pytest.approx(last.pressure_kpa, rel=1e-12)
+    assert snap["input_volume_ml"] > lp["input_volume_ml"]
+    assert snap["path_volume_min_ml"] < snap["input_volume_ml"]
+    assert s.stopped.startswith("snap-through at V_in")
+    P = [st.pressure_kpa for st in s.steps]
+    assert max(P) <= lp["pressure_kpa"] and P[-1] < max(P)
+
+
 # --- the as-built verdict: one continuation ----------------------------------------------------
 def test_as_built_one_continuation_equals_the_separate_runs():
     """as_built's single run (volume control to 4 mL, then pressure control) gives the states

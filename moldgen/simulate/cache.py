@@ -42,8 +42,8 @@ from moldgen import constants as C
 CACHE_FORMAT = 1
 #: The modules whose source determines a simulation's result (relative to the package).
 CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/section.py",
-                "simulate/material.py", "construction.py", "geometry/layout.py", "constants.py",
-                "spec.py")
+                "simulate/crossing.py", "simulate/material.py", "construction.py",
+                "geometry/layout.py", "constants.py", "spec.py")
 _OFF = ("off", "0", "none", "no", "false")
 
 

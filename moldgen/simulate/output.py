@@ -65,6 +65,12 @@ def table(sim) -> str:
         lp = sim.limit_point
         lines.append(f"limit point: P = {lp['pressure_kpa']:.4g} kPa at V_in = "
                      f"{lp['input_volume_ml']:.4g} mL ({lp['note']})")
+    elif sim.control.startswith("volume") and len(sim.steps) >= 2 \
+            and sim.steps[-1].pressure_kpa > sim.steps[-2].pressure_kpa:
+        lines.append("limit point: none within the requested volumes (the pressure is still "
+                     "rising at the last one)")
+    for snap in sim.snaps:
+        lines.append(snap["note"])
     if sim.stopped:
         last = sim.steps[-1] if sim.steps else None
         reached = (f" -- reached P = {last.pressure_kpa:.4g} kPa, V_in = "

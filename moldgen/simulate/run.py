@@ -69,6 +69,8 @@ class Simulation:
     steps: tuple[Step, ...]
     stopped: str | None
     limit_point: dict | None = None
+    #: snap-throughs passed under volume control (see run._through_fold); empty if none
+    snaps: tuple = ()
     elapsed_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
     #: The unloaded section's boundary, as :attr:`Step.outline` (for pictures; not in to_dict).
@@ -78,7 +80,8 @@ class Simulation:
         return {"spec": self.spec.to_dict() if hasattr(self.spec, "to_dict") else None,
                 "material": self.material.to_dict(), "section": self.section.to_dict(),
                 "mesh": self.mesh, "control": self.control, "stopped": self.stopped,
-                "limit_point": self.limit_point, "elapsed_s": self.elapsed_s,
+                "limit_point": self.limit_point, "snaps": list(self.snaps),
+                "elapsed_s": self.elapsed_s,
                 "notes": list(self.notes), "steps": [s.to_dict() for s in self.steps]}
 
     def step_at(self, *, pressure_kpa=None, input_volume_ml=None) -> Step | None:
@@ -238,6 +241,7 @@ class _Path:
     peak: dict = field(default_factory=lambda: {"P": 0.0, "V": 0.0})
     hist: list = field(default_factory=list)
     prev: tuple | None = None   # the previous converged (x, P, lam), for the predictor
+    snaps: list = field(default_factory=list)   # the snap-throughs passed (volume control)
 
     def predict(self, load: float) -> tuple[np.ndarray, float]:
         """Secant predictor along the path: (x, P) extrapolated linearly in the load
@@ -319,6 +323,28 @@ def _ballooning(step: Step, P: float, limit: float = C.SIM_MAX_SURFACE_STRETCH) 
             " mL")
 
 
+#: The deformed boundary is checked for crossings (contact, or a skin its elements no longer
+#: resolve) once an element stretches past this: below it neither can happen in these
+#: sections (the skins are >= 0.5 mm thick and their elements <= 5 mm long), and the check
+#: (~4 ms) stays out of ordinary runs.
+SIM_CROSSING_CHECK_STRETCH = 3.0
+
+
+def _unresolved(step: Step) -> str | None:
+    """The stop reason if the deformed section's boundary crosses itself, else None."""
+    from moldgen.simulate.crossing import first_crossing
+
+    if step.max_stretch <= SIM_CROSSING_CHECK_STRETCH:
+        return None
+    hit = first_crossing(step.outline)
+    if hit is None:
+        return None
+    return (f"unresolved: the deformed section's boundary crosses itself at (r, z) = "
+            f"({hit[0]:.3g}, {hit[1]:.3g}) mm at max stretch {step.max_stretch:.3g} -- a "
+            f"skin meets another part of the section or the axis (contact is not modelled), "
+            f"or it is too thin for its elements' length (try a smaller --mesh-size)")
+
+
 def _stretch_limit(prob: _Problem) -> float:
     """The end of the material's fitted range (every Material carries it)."""
     return prob.model.material.max_stretch
@@ -337,12 +363,24 @@ def _advance(prob: _Problem, path: _Path, target: float, total: float,
         if solved is None:
             dl *= 0.5
             if dl < SIM_MIN_STEP_FRACTION * max(gap, 1e-9):
-                path.stopped = _stop_reason(prob.control, path.lam, path.P, path.hist,
-                                            prob.model)
+                if prob.control == "volume" and _through_fold(prob, path, target, progress,
+                                                              total):
+                    dl = target - path.lam
+                    continue
+                if not path.stopped:
+                    path.stopped = _stop_reason(prob.control, path.lam, path.P, path.hist,
+                                                prob.model)
                 return
             continue
         xn, Pn, it = solved
         step = prob.step(xn, Pn)
+        unresolved = _unresolved(step)
+        if unresolved:         # bracket the last resolved state as a failed step would
+            dl *= 0.5
+            if dl < SIM_MIN_STEP_FRACTION * max(gap, 1e-9):
+                path.stopped = unresolved
+                return
+            continue
         limit = _stretch_limit(prob)
         if _ballooning(step, Pn, limit):
             xn, Pn, trial, step = _refine_stop(prob, path, (xn, Pn, trial, step))
@@ -379,6 +417,161 @@ def _refine_stop(prob: _Problem, path: _Path, hi):
         else:
             path.accept(prob, xm, Pm, mid, sm)
     return hi
+
+
+#: Arc-length continuation past a fold of the input volume (volume control cannot pass it):
+#: at most this many arc steps per fold, each step at least this fraction of the first one,
+#: and a converged step may turn the path by at most 45 degrees (|z - z_1| <= sqrt(2) ds in
+#: the scaled norm), else it is halved -- so the arc cannot jump to another branch.
+SIM_ARC_MAX_STEPS = 400
+SIM_ARC_MIN_STEP_FRACTION = 1e-4
+SIM_ARC_MAX_TURN = math.sqrt(2.0)
+
+
+def _through_fold(prob: _Problem, path: _Path, target: float,
+                  progress: Callable[[float], None] | None, total: float) -> bool:
+    """Volume control has failed at path.lam: follow the equilibrium path in (x, P) by
+    pseudo-arclength continuation (Riks: the step's projection on the last secant is fixed;
+    displacements and pressure scaled alike) until the input volume passes path.lam again.
+
+    Under a syringe the volume is the load. If the path's volume first falls (a fold: one
+    ring's skin balloons while the others deflate -- the two-balloon instability) the
+    actuator snaps, at that volume, to the state where the path comes back to it; that state
+    is found by volume control from the two arc states around it, accepted, and the snap is
+    recorded in path.snaps. If the volume never falls, the arc just carried the path over a
+    hard stretch and it lands where it first passes the volume again. Returns True once
+    landed; False with path.stopped set (or unset, for the caller's generic reason)."""
+    from moldgen.simulate.fe import newton
+
+    if path.prev is None:
+        return False
+    model, nu = prob.model, prob.model.nu
+    v_fold = path.lam
+    x1, P1 = path.x, path.P
+    x0, P0 = path.prev[0], path.prev[1]
+    c = float(np.linalg.norm(x1[:nu])) / max(abs(P1), 1e-9)   # kPa -> displacement scale
+
+    def dist(dx, dP):
+        return math.sqrt(float(dx[:nu] @ dx[:nu]) + (c * dP) ** 2)
+
+    ds = dist(x1 - x0, P1 - P0)
+    if not ds > 0:
+        return False
+    ds_min = SIM_ARC_MIN_STEP_FRACTION * ds
+    before = prob.step(x1, P1)
+    v1, fell = v_fold, False
+    v_low = v_fold
+    for _ in range(SIM_ARC_MAX_STEPS):
+        n = dist(x1 - x0, P1 - P0)
+        tx, tP = (x1 - x0) / n, (P1 - P0) / n
+        while True:
+            def g(xx, PP, f, tx=tx, tP=tP, ds=ds, x1=x1, P1=P1):
+                gu = np.zeros_like(xx)
+                gu[:nu] = tx[:nu] / ds
+                return ((float(tx[:nu] @ (xx - x1)[:nu]) + c * c * tP * (PP - P1) - ds) / ds,
+                        gu, c * c * tP / ds)
+            try:
+                xn, Pn, it = newton(model, x1 + ds * tx, P1 + ds * tP, rtol=SIM_NEWTON_RTOL,
+                                    max_iter=SIM_NEWTON_MAX_ITER, volume_target=g)
+                ok = bool(np.all(np.isfinite(xn))) and dist(xn - x1, Pn - P1) <= \
+                    SIM_ARC_MAX_TURN * ds
+            except (RuntimeError, FloatingPointError, ValueError, np.linalg.LinAlgError):
+                ok = False
+            if ok:
+                break
+            ds *= 0.5
+            if ds < ds_min:
+                path.stopped = (f"no convergence past the fold of the input volume at "
+                                f"{v_fold:.4g} mL (P = {path.P:.4g} kPa): the arc-length "
+                                f"continuation stalled at V_in = {v1:.4g} mL, P = {P1:.4g} "
+                                f"kPa")
+                return False
+        vn = input_volume(Pn, prob.channel_volume(xn), prob.vch0) / 1000.0
+        stn = prob.step(xn, Pn)
+        if vn < v_fold * (1.0 - 1e-9):
+            fell = True
+            v_low = min(v_low, vn)
+        reason = _ballooning(stn, Pn, _stretch_limit(prob))
+        if reason and (fell or vn <= v_fold):
+            path.stopped = ("snap-through at V_in = " f"{v_fold:.4g} mL (P = {path.P:.4g} "
+                            "kPa): on the unstable path beyond it " + reason.split(": ", 1)[1]
+                            + " -- the state the actuator snaps to lies past the end of the "
+                            "material's fitted range")
+            path.snaps.append(_snap(before, None, v_fold, v_low))
+            return False
+        unresolved = _unresolved(stn)
+        if unresolved:
+            path.stopped = (f"snap-through at V_in = {v_fold:.4g} mL (P = {path.P:.4g} kPa): "
+                            f"the unstable path beyond it is not resolved -- {unresolved}")
+            path.snaps.append(_snap(before, None, v_fold, v_low))
+            return False
+        if vn > v_fold:
+            land = v_fold if fell else min(vn, target)
+            a = (land - v1) / (vn - v1) if vn != v1 else 1.0
+            solved = prob.solve(x1 + a * (xn - x1), P1 + a * (Pn - P1), land)
+            if solved is None:            # land on the arc state itself
+                land, (xl, Pl) = vn, (xn, Pn)
+            else:
+                xl, Pl, _ = solved
+            step = prob.step(xl, Pl)
+            unresolved = _unresolved(step)
+            if unresolved:
+                path.snaps.append(_snap(before, step, v_fold, v_low, resolved=False))
+                path.stopped = (f"snap-through at V_in = {v_fold:.4g} mL (P = {path.P:.4g} "
+                                f"kPa): the state it snaps to (P = {Pl:.4g} kPa, max stretch "
+                                f"{step.max_stretch:.3g}) is not resolved -- {unresolved}")
+                return False
+            path.accept(prob, xl, Pl, land, step)
+            path.prev = (x1, P1, v1) if v1 < land else None
+            if fell:
+                path.snaps.append(_snap(before, step, v_fold, v_low))
+            if progress:
+                progress(min(path.lam / total, 1.0))
+            path.stopped = _ballooning(step, Pl, _stretch_limit(prob))
+            if path.stopped:
+                path.steps.append(step)
+                return False
+            return True
+        x0, P0, x1, P1, v1 = x1, P1, xn, Pn, vn
+        if it <= 4:
+            ds *= 1.5
+    path.stopped = (f"no convergence past the fold of the input volume at {v_fold:.4g} mL: "
+                    f"{SIM_ARC_MAX_STEPS} arc-length steps did not bring the path back to it")
+    return False
+
+
+def _ring_of(step: Step) -> float:
+    """r/R of the largest bottom-face (floor) strain of ``step``."""
+    r, e = step.strain_bottom if max(step.strain_bottom[1]) >= max(step.strain_top[1]) \
+        else step.strain_top
+    return float(r[int(np.argmax(e))])
+
+
+def _snap(before: Step, after: Step | None, v_fold: float, v_low: float,
+          resolved: bool = True) -> dict:
+    """The report of one snap-through under volume control (``to``: the state it snaps to,
+    None if not reached; ``resolved`` False if that state is not resolved, see _unresolved)."""
+    out = {"input_volume_ml": v_fold, "from": {"pressure_kpa": before.pressure_kpa,
+                                                 "phi_deg": before.phi_deg,
+                                                 "max_stretch": before.max_stretch,
+                                                 "peak_r_over_R": _ring_of(before)},
+           "to": None, "path_volume_min_ml": v_low}
+    if after is not None:
+        out["to"] = {"pressure_kpa": after.pressure_kpa, "phi_deg": after.phi_deg,
+                     "max_stretch": after.max_stretch, "peak_r_over_R": _ring_of(after),
+                     "resolved": resolved}
+        out["note"] = (f"snap-through at V_in = {v_fold:.4g} mL: the equilibrium path's input "
+                       f"volume folds back (to {v_low:.4g} mL) -- one channel's skin "
+                       f"balloons while the others deflate -- so under a syringe the "
+                       f"actuator jumps, at this volume, from P = {before.pressure_kpa:.4g} "
+                       f"to {after.pressure_kpa:.4g} kPa and phi {before.phi_deg:.3g} to "
+                       f"{after.phi_deg:.3g} deg (arc-length continuation)")
+    else:
+        out["note"] = (f"snap-through at V_in = {v_fold:.4g} mL: the equilibrium path's input "
+                       f"volume folds back (to {v_low:.4g} mL at least) -- one channel's skin "
+                       f"balloons while the others deflate; the state it snaps to was not "
+                       f"reached (see stopped)")
+    return out
 
 
 def _continuation(prob: _Problem, targets: list[float],
@@ -477,6 +670,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         path = _continuation(prob, targets, progress)
     return Simulation(spec=spec, section=sec, material=mat, mesh=mesh_info, control=control,
                       steps=tuple(path.steps), stopped=path.stopped, limit_point=path.limit,
+                      snaps=tuple(path.snaps),
                       elapsed_s=time.perf_counter() - t0, notes=_notes(spec),
                       outline=outline(msh.p, boundary_loops(msh.t)))
 
