@@ -541,7 +541,8 @@ def _through_fold(prob: _Problem, path: _Path, target: float,
 
 
 def _ring_of(step: Step) -> float:
-    """r/R of the largest bottom-face (floor) strain of ``step``."""
+    """r/R of the largest surface strain of ``step`` (on the face that strains most): where the
+    ballooning skin is."""
     r, e = step.strain_bottom if max(step.strain_bottom[1]) >= max(step.strain_top[1]) \
         else step.strain_top
     return float(r[int(np.argmax(e))])
