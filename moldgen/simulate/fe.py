@@ -29,12 +29,10 @@ import numpy as np
 from skfem import (Basis, BilinearForm, ElementTriP1, ElementTriP2, ElementVector, FacetBasis,
                    Functional, LinearForm, MeshTri)
 
-from moldgen.simulate.material import Material
+from moldgen.simulate.material import AXI_COMP, Material
 
 #: (i, j) of the five non-zero components of F, in this order: rr, rz, zr, zz, tt
-_COMP = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
-_I5 = np.array([i for i, _ in _COMP])
-_J5 = np.array([j for _, j in _COMP])
+_COMP = AXI_COMP
 TWO_PI = 2.0 * math.pi
 
 
@@ -318,6 +316,7 @@ class Model:
         self._Bt = np.ascontiguousarray(self._B.transpose(2, 3, 1, 0))
         self._Bwt = self._Bt * self._dxr[:, :, None, None]
         self._Ndx = self._N * self._dxr
+        self._Bw = self._B * self._dxr
         eu, ep = self.ub.element_dofs, self._ep
         self._uu = (np.repeat(eu, eu.shape[0], axis=0).ravel(), np.tile(eu, (eu.shape[0], 1)).ravel())
         self._up = (np.repeat(eu, ep.shape[0], axis=0).ravel(), np.tile(ep, (eu.shape[0], 1)).ravel())
@@ -332,7 +331,7 @@ class Model:
     def _local(self, P5, A5, cof5, g, tangent: bool):
         """Volume residuals over the dofs and the local tangent blocks (kuu (e,12,12) etc)."""
         eu, ep = self.ub.element_dofs, self._ep
-        ru = np.bincount(eu.ravel(), np.einsum("iaeq,aeq->ie", self._B * self._dxr, P5).ravel(),
+        ru = np.bincount(eu.ravel(), np.einsum("iaeq,aeq->ie", self._Bw, P5).ravel(),
                          self.nu)
         rp = np.bincount(ep.ravel(), np.einsum("ieq,eq->ie", self._Ndx, g).ravel(), self.np_)
         if not tangent:
@@ -474,13 +473,27 @@ class Model:
         P, A, J, cof = self.material.stress_tangent(F, self.c, pq)
         return F, P, A, J, cof, pq
 
+    def _F5(self, u):
+        """The five components of F (rr, rz, zr, zz, tt) at the quadrature points (5, e, q)."""
+        g = np.einsum("iaeq,ie->aeq", self._B, u[self.ub.element_dofs])
+        g[0] += 1.0
+        g[3] += 1.0
+        g[4] += 1.0
+        return g
+
+    def state5(self, x):
+        """:meth:`state` in the five axisymmetric components, by the material's closed-form
+        axisymmetric path: (P5, A5, J, cof5, pq)."""
+        u, pr = self.split(x)
+        pq = np.einsum("ieq,ie->eq", self._N, pr[self._ep])
+        P5, A5, J, cof5 = self.material.stress_tangent_axi(self._F5(u), self.c, pq)
+        return P5, A5, J, cof5, pq
+
     def residual_and_state(self, x, pressure: float):
         """The residual R and the load vector f at x, and what the tangent needs (reused by
         :meth:`tangent`, so a Newton iteration evaluates the material once)."""
         u, pr = self.split(x)
-        F, P, A, J, cof, pq = self.state(x)
-        P5 = P[_I5, _J5]
-        cof5 = cof[_I5, _J5]
+        P5, A, J, cof5, pq = self.state5(x)
         ru, rp, _ = self._local(P5, None, cof5, J - 1.0 - pq / self.K, False)
         mem = None
         aux = []
@@ -497,8 +510,7 @@ class Model:
 
     def tangent(self, cache):
         """The free-dof tangent (CSC, fixed pattern) from residual_and_state's cache."""
-        A, cof5, mem, kf, _ = cache
-        A5 = A[_I5[:, None], _J5[:, None], _I5[None, :], _J5[None, :]]
+        A5, cof5, mem, kf, _ = cache
         kuu, kup, kpp = self._local_tangent(A5, cof5)
         vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
         if mem is not None:
