@@ -326,6 +326,7 @@ class Model:
         self._pattern = None
         self._mip = None
         self._perm = None
+        self._ldl = None
         self._pivoting = False
 
     def _local(self, P5, A5, cof5, g, tangent: bool):
@@ -386,6 +387,7 @@ class Model:
         if self._pattern is None or not np.array_equal(self._pattern["free"], self.free):
             self._build_pattern()
             self._perm = None
+            self._ldl = None
         pt = self._pattern
         data = np.bincount(pt["inv"], vals[pt["keep"]], pt["nnz"])
         return csc_matrix((data, pt["indices"], pt["indptr"]), shape=(pt["n"], pt["n"]))
@@ -540,16 +542,29 @@ class Model:
         return R, f, (self.tangent(cache) if tangent else None)
 
     def factor(self, K):
-        """LU of the free-dof tangent K: the ordering (minimum degree on K + K^T) is computed
-        once and reused; no pivoting (the tangent is symmetric quasi-definite -- u block
-        positive definite, p block negative definite -- in the stable range), falling back to
+        """Factor the free-dof tangent K (symmetric; quasi-definite -- u block positive
+        definite, p block negative definite -- in the stable range) without pivoting: LDL^T
+        by QDLDL (:func:`_qdldl`; its AMD ordering and symbolic factorisation computed once
+        for the fixed pattern, then numeric refactorisations) or, without qdldl, SuperLU LU
+        with the ordering (minimum degree on K + K^T) computed once and reused; falling back to
         SuperLU's partial pivoting for good when a solve is not accurate. Returns solve(b)."""
         from scipy.sparse.linalg import splu
 
-        opts = dict(SymmetricMode=True)
         if self._pivoting:
             lu = splu(K)
             return lu.solve
+        qd = None if self._ldl is False else _qdldl()
+        if qd is not None:
+            try:
+                if self._ldl is None:
+                    self._ldl = qd.Solver(K)
+                else:
+                    self._ldl.update(K)
+            except (ValueError, RuntimeError):   # a zero pivot: SuperLU from now on
+                self._ldl = False
+                return self.factor(K)
+            return self._checked(K, self._ldl.solve)
+        opts = dict(SymmetricMode=True)
         if self._perm is None:
             lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=opts)
             pc = lu.perm_c
@@ -565,12 +580,22 @@ class Model:
         def solve(b):
             y = np.empty_like(b)
             y[q] = lu.solve(b[q])
+            return y
+        return self._checked(K, solve)
+
+    def _checked(self, K, solve):
+        """``solve`` with its residual checked: an inaccurate solve (a tiny pivot without
+        pivoting) switches this model to SuperLU's partial pivoting for good."""
+        from scipy.sparse.linalg import splu
+
+        def checked(b):
+            y = solve(b)
             res = K @ y - b
             if not (np.all(np.isfinite(y)) and np.linalg.norm(res) <= 1e-8 * np.linalg.norm(b)):
                 self._pivoting = True
                 return splu(K).solve(b)
             return y
-        return solve
+        return checked
 
     def mip_start(self) -> None:
         """A new Newton solve: the membrane's geometric stiffness from n(e(u)) at first."""
@@ -604,6 +629,22 @@ class Model:
     def nodal_displacement(self, u):
         """(2, n_vertices) displacement at the mesh vertices."""
         return u[self.ub.nodal_dofs]
+
+
+def _qdldl():
+    """The qdldl module (QDLDL, Apache-2.0: an LDL^T factorisation for quasi-definite
+    matrices with reusable symbolic analysis, half the work of an LU of the symmetric
+    tangent), or None when it is not installed (SuperLU is used instead). MOLDGEN_SOLVER=superlu
+    forces SuperLU (for comparisons)."""
+    import os
+
+    if os.environ.get("MOLDGEN_SOLVER", "").lower() == "superlu":
+        return None
+    try:
+        import qdldl
+    except ImportError:
+        return None
+    return qdldl
 
 
 #: a Newton iteration whose residual grows past this factor of the best so far is abandoned
