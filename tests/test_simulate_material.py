@@ -13,8 +13,8 @@ from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.simulate.fit import FAMILIES, band_errors, fit, fit_constrained
 from moldgen.simulate.material import (DEFAULT_MATERIAL, ECOFLEX_0050_FITS, ECOFLEX_0050_NH_MU_KPA,
-                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, Material, load_material,
-                                       material, stress_tangent, to_toml)
+                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, AXI_COMP, Material,
+                                       load_material, material, stress_tangent, to_toml)
 
 DATA = Path(__file__).parent / "data" / "ecoflex_0050_uniaxial.csv"
 
@@ -188,6 +188,75 @@ def test_stress_and_tangent_are_derivatives(m, kind):
     assert np.allclose(A, np.einsum("ijkl...->klij...", A), atol=1e-9 * np.abs(A).max())
 
 
+def _axi_states(kind, rng, n=40):
+    """Axisymmetric F5 = (F_rr, F_rz, F_zr, F_zz, F_tt): random ones, the identity, near it
+    (the coincident limit), and in-plane stretches equal to each other or to the hoop one."""
+    if kind == "random":
+        F5 = np.array([1.0, 0.0, 0.0, 1.0, 1.0])[:, None] + 0.3 * rng.standard_normal((5, n))
+        F5[4] = np.abs(F5[4]) + 0.2
+        F5[[0, 3]] = np.abs(F5[[0, 3]]) + 0.2     # det of the in-plane block > 0 mostly
+        return F5[:, (F5[0] * F5[3] - F5[1] * F5[2]) > 0.05]
+    if kind == "identity":
+        return np.repeat(np.array([1.0, 0.0, 0.0, 1.0, 1.0])[:, None], n, axis=1)
+    if kind == "near-identity":
+        return np.array([1.0, 0.0, 0.0, 1.0, 1.0])[:, None] + 1e-5 * rng.standard_normal((5, n))
+    F5 = np.zeros((5, 2))             # two equal stretches: in-plane pair, in-plane and hoop
+    F5[:, 0] = (1.3, 0.0, 0.0, 1.3, 1 / 1.69)
+    F5[:, 1] = (1.2, 0.0, 0.0, 1 / 1.44, 1.2)
+    return F5
+
+
+def _full(F5):
+    F = np.zeros((3, 3) + F5.shape[1:])
+    for k, (i, j) in enumerate(AXI_COMP):
+        F[i, j] = F5[k]
+    return F
+
+
+def _comp5(P, A):
+    return (np.array([P[i, j] for i, j in AXI_COMP]),
+            np.array([[A[i, j, k, l] for k, l in AXI_COMP] for i, j in AXI_COMP]))
+
+
+@pytest.mark.parametrize("kind", ["random", "identity", "near-identity", "two-equal"])
+@pytest.mark.parametrize("m", MATS, ids=[m.name for m in MATS])
+def test_axisymmetric_path_equals_the_general_one_and_its_derivatives(m, kind):
+    """The closed-form axisymmetric stress/tangent (the FE's path) against the general 3x3 one
+    (np.linalg.eigh for Ogden) at the same F, and against central differences of itself and
+    of the energy (independent: eigenvalues of Cbar)."""
+    rng = np.random.default_rng(11)
+    F5 = _axi_states(kind, rng)
+    n = F5.shape[1]
+    p = rng.standard_normal(n)
+    P5, A5, J5, cof5 = m.stress_tangent_axi(F5, m.c, p)
+    P, A, J, cof = m.stress_tangent(_full(F5), m.c, p)
+    Pg, Ag = _comp5(P, A)
+    # away from coincident eigenvalues both paths are exact: rounding only; at or near them
+    # both take the coincident limit of the divided difference (its O(gap) error, ~1e-8)
+    tol = 1e-12 if kind in ("random", "identity") else 1e-7
+    assert np.abs(P5 - Pg).max() <= 1e-12 * np.abs(Pg).max()
+    assert np.abs(A5 - Ag).max() <= tol * np.abs(Ag).max()
+    assert np.abs(J5 - J).max() <= 1e-14 and np.abs(cof5 - _comp5(cof, A)[0]).max() <= 1e-14
+    d = 1e-6 * rng.standard_normal(F5.shape)
+    dW = (_energy(m, _full(F5 + d), p) - _energy(m, _full(F5 - d), p)) / 2
+    assert np.allclose(dW, np.einsum("a...,a...->...", P5, d), rtol=1e-6, atol=1e-13)
+    dP = (m.stress_tangent_axi(F5 + d, m.c, p)[0] - m.stress_tangent_axi(F5 - d, m.c, p)[0]) / 2
+    err = np.abs(dP - np.einsum("ab...,b...->a...", A5, d)).max() / np.abs(dP).max()
+    assert err < 1e-7, err
+    assert np.abs(A5 - np.swapaxes(A5, 0, 1)).max() <= 1e-12 * np.abs(A5).max()  # major symmetry
+
+
+def test_axisymmetric_path_rejects_an_inverted_element():
+    """J <= 0 gives a non-finite stress (Newton rejects the state), as the general path does."""
+    F5 = np.array([[1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [1.0, -0.5], [1.0, 1.0]])
+    for m in MATS:
+        with np.errstate(all="ignore"):
+            P5 = m.stress_tangent_axi(F5, m.c, 0.0)[0]
+            P = m.stress_tangent(_full(F5), m.c, 0.0)[0]
+        assert np.all(np.isfinite(P5[:, 0])) and not np.all(np.isfinite(P5[:, 1])), m.name
+        assert not np.all(np.isfinite(P[..., 1])), m.name
+
+
 @pytest.mark.parametrize("m", MATS, ids=[m.name for m in MATS])
 @pytest.mark.parametrize("mode", ["uniaxial", "equibiaxial", "planar"])
 def test_3d_stress_reproduces_the_homogeneous_closed_forms(m, mode):
@@ -331,7 +400,12 @@ def test_the_0_1_default_still_reproduces(monkeypatch):
     """--material marechal-yeoh runs the 0.1.x law: the same simulation with the 0.1.x
     stress function patched in gives the same numbers (and the 0.1.x 100 % stop)."""
     new = _small_run("marechal-yeoh")
-    monkeypatch.setattr(Material, "stress_tangent", lambda self, F, c, p: _yeoh_0_1(F, c, p))
+    def via_0_1(self, F5, c, p):     # the FE's axisymmetric path, through the 0.1.x code
+        P, A, J, cof = _yeoh_0_1(_full(F5), c, p)
+        P5, A5 = _comp5(P, A)
+        return P5, A5, J, _comp5(cof, A)[0]
+
+    monkeypatch.setattr(Material, "stress_tangent_axi", via_0_1)
     old = _small_run("marechal-yeoh")
     assert len(new.steps) == len(old.steps) == 2
     for a, b in zip(new.steps, old.steps):

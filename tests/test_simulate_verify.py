@@ -211,6 +211,20 @@ def test_einsum_assembly_equals_skfem_forms():
     assert close(Kpp.toarray(), asm(fe._k_pp, m.pb, K=m.K).toarray())
 
 
+def test_ldl_and_superlu_give_the_same_run(monkeypatch):
+    """The linear solver changes rounding only: the same small run (with the sheet, volume
+    control) by qdldl's LDL^T and by SuperLU's LU agrees to far below the reported accuracy."""
+    pytest.importorskip("qdldl")
+    spec = DesignSpec(R=20.0, theta=-1.5, name="small")
+    a = simulate(spec, volumes=[0.5, 1.0], h=1.5)
+    monkeypatch.setenv("MOLDGEN_SOLVER", "superlu")
+    b = simulate(spec, volumes=[0.5, 1.0], h=1.5)
+    assert len(a.steps) == len(b.steps) == 2
+    for x, y in zip(a.steps, b.steps):
+        for k in ("pressure_kpa", "phi_deg", "channel_volume_ml", "dome_height_mm"):
+            assert getattr(x, k) == pytest.approx(getattr(y, k), rel=1e-9), k
+
+
 # --- the embedded sheet ----------------------------------------------------------------------
 C_MEM = 7.5
 
