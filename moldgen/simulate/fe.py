@@ -378,8 +378,13 @@ class Model:
         key = fc[keep] * nf + fr[keep]                   # CSC order: by column, then row
         ukey, inv = np.unique(key, return_inverse=True)
         indptr = np.searchsorted(ukey // nf, np.arange(nf + 1)).astype(np.int32)
+        # the upper triangle (row <= column) in the same CSC order, for the LDL^T
+        upper = (ukey % nf) <= (ukey // nf)
+        uindptr = np.searchsorted((ukey // nf)[upper], np.arange(nf + 1)).astype(np.int32)
         self._pattern = dict(free=self.free.copy(), keep=keep, inv=inv, nnz=len(ukey),
-                             indices=(ukey % nf).astype(np.int32), indptr=indptr, n=nf)
+                             indices=(ukey % nf).astype(np.int32), indptr=indptr, n=nf,
+                             upper=upper, uindices=(ukey[upper] % nf).astype(np.int32),
+                             uindptr=uindptr)
 
     def _free_matrix(self, vals):
         from scipy.sparse import csc_matrix
@@ -555,11 +560,12 @@ class Model:
             return lu.solve
         qd = None if self._ldl is False else _qdldl()
         if qd is not None:
+            U = self._upper(K)
             try:
                 if self._ldl is None:
-                    self._ldl = qd.Solver(K)
+                    self._ldl = qd.Solver(U, upper=True)
                 else:
-                    self._ldl.update(K)
+                    self._ldl.update(U, upper=True)
             except (ValueError, RuntimeError):   # a zero pivot: SuperLU from now on
                 self._ldl = False
                 return self.factor(K)
@@ -582,6 +588,19 @@ class Model:
             y[q] = lu.solve(b[q])
             return y
         return self._checked(K, solve)
+
+    def _upper(self, K):
+        """The upper triangle of K (CSC): sliced from the fixed pattern's values when K is
+        :meth:`_free_matrix`'s (no sort), else by scipy."""
+        from scipy.sparse import csc_matrix, triu
+
+        pt = self._pattern
+        if (pt is not None and K.format == "csc" and K.shape == (pt["n"], pt["n"])
+                and K.nnz == pt["nnz"] and np.array_equal(K.indptr, pt["indptr"])
+                and np.array_equal(K.indices, pt["indices"])):
+            return csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]),
+                              shape=K.shape)
+        return triu(K, format="csc")
 
     def _checked(self, K, solve):
         """``solve`` with its residual checked: an inaccurate solve (a tiny pivot without
@@ -622,9 +641,12 @@ class Model:
         return float(np.sum(self._fac["W"] * (-r * z * c[1])))
 
     def max_stretch(self, x) -> float:
-        F = self._F(self.split(x)[0])
-        C_ = np.einsum("ki...,kj...->...ij", F, F)
-        return float(np.sqrt(np.linalg.eigvalsh(C_).max()))
+        """The largest principal stretch at the quadrature points: the largest eigenvalue of
+        the in-plane block of C (closed form) or the hoop c3 = F_tt^2."""
+        a, b, c, d, t = self._F5(self.split(x)[0])
+        Crr, Crz, Czz = a * a + c * c, a * b + c * d, b * b + d * d
+        c1 = 0.5 * (Crr + Czz) + np.hypot(0.5 * (Crr - Czz), Crz)
+        return float(np.sqrt(max(c1.max(), (t * t).max())))
 
     def nodal_displacement(self, u):
         """(2, n_vertices) displacement at the mesh vertices."""

@@ -134,7 +134,7 @@ def outline(xd: np.ndarray, loops: Sequence[np.ndarray]) -> tuple:
 
 
 def measure(model, msh: SectionMesh, sec: Section, x: np.ndarray, pressure: float,
-            v_in_mm3: float, vch_mm3: float) -> Step:
+            v_in_mm3: float, vch_mm3: float, loops: Sequence[np.ndarray] | None = None) -> Step:
     u = x[: model.nu]
     X = model.mesh.p
     xd = X + model.nodal_displacement(u)
@@ -152,7 +152,7 @@ def measure(model, msh: SectionMesh, sec: Section, x: np.ndarray, pressure: floa
                 max_stretch=model.max_stretch(x),
                 strain_top=_surface_strain(X, xd, msh.top_nodes, sec.R),
                 strain_bottom=_surface_strain(X, xd, msh.bottom_nodes, sec.R),
-                outline=outline(xd, boundary_loops(msh.t)))
+                outline=outline(xd, boundary_loops(msh.t) if loops is None else loops))
 
 
 def input_volume(P: float, vch: float, vch0: float) -> float:
@@ -180,6 +180,8 @@ class _Problem:
     control: str
     vch0: float
     newton: Callable
+    #: the mesh's boundary loops (for Step.outline), found once per run
+    loops: tuple = ()
 
     def channel_volume(self, x: np.ndarray) -> float:
         return self.model.channel_volume(x[: self.model.nu])
@@ -188,7 +190,7 @@ class _Problem:
         """The reported quantities at the state (x, P)."""
         vch = self.channel_volume(x) if vch is None else vch
         return measure(self.model, self.msh, self.sec, x, P, input_volume(P, vch, self.vch0),
-                       vch)
+                       vch, self.loops or None)
 
     def volume_constraint(self, vtarget_ml: float):
         """The isothermal syringe's constraint at the input volume ``vtarget_ml`` for newton:
@@ -463,7 +465,9 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     targets = _check_targets(pressures if pressures is not None else volumes,
                              "--pressure" if pressures is not None else "--volume")
     vch0 = model.channel_volume(np.zeros(model.nu + model.np_)[: model.nu])
-    prob = _Problem(sec=sec, msh=msh, model=model, control=control, vch0=vch0, newton=newton)
+    loops = tuple(boundary_loops(msh.t))
+    prob = _Problem(sec=sec, msh=msh, model=model, control=control, vch0=vch0, newton=newton,
+                    loops=loops)
     if then_pressures is not None and control == "volume":
         then = _check_targets(then_pressures, "then_pressures")
         half = (lambda f: progress(0.5 * f)) if progress else None
@@ -478,7 +482,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     return Simulation(spec=spec, section=sec, material=mat, mesh=mesh_info, control=control,
                       steps=tuple(path.steps), stopped=path.stopped, limit_point=path.limit,
                       elapsed_s=time.perf_counter() - t0, notes=_notes(spec),
-                      outline=outline(msh.p, boundary_loops(msh.t)))
+                      outline=outline(msh.p, loops))
 
 
 def _stop_reason(control: str, lam: float, P: float, hist, model) -> str:
