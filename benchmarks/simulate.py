@@ -11,6 +11,11 @@ commit, felupe side by side, and the mesh ladder.
    before the sheet entered the FE) by the code of ``--base`` (default e567b89, unpacked with
    git archive into a temporary directory), every requested step's phi, pressure, input and
    channel volume compared (relative); the base's times beside ours.
+   The kernels of one Newton iteration (the material's stress/tangent, the factorisation),
+   each against the code it replaced, interleaved in one process. The same runs on the default
+   construction and material by ``--base-default`` (1e78b42: before the closed-form
+   axisymmetric material path and the LDL^T): every reported step (the stop included)
+   compared, and its times beside ours.
 3. felupe (GPL-3.0: installed here only, with ``pip install --target`` into a temporary
    directory, never a dependency): the same node grid as quads (its mean-dilatation
    nearly-incompressible solid (biquadratic Q2 quads, constant pressure per cell) with the same Yeoh constants and bulk modulus), follower
@@ -93,21 +98,82 @@ def targets(spec) -> list[list[str]]:
              f"{sweep:.2f} s", f"<= {TARGET_SWEEP_S} s", _verdict(sweep, TARGET_SWEEP_S)]]
 
 
-def answers(base: str, h: float) -> tuple[list[list[str]], dict]:
+def kernels(spec, rounds: int = 7) -> list[list[str]]:
+    """The two kernels of a Newton iteration on the default mesh, at the swimmer's 4 mL state,
+    each against what it replaced (interleaved, best of ``rounds``): the material's stress and
+    tangent (the closed-form axisymmetric path against the general 3x3 one, np.linalg.eigh
+    for Ogden, with the five components taken out) and the factorisation of the tangent
+    (qdldl's numeric LDL^T refactorisation against SuperLU's LU with the reused ordering)."""
+    import numpy as np
+
+    from moldgen.simulate import fe
+    from moldgen.simulate.run import build_model, simulate
+    from moldgen.simulate.section import mesh_section, section_from_spec
+
+    sec = section_from_spec(spec)
+    msh = mesh_section(sec, 1.0)
+    model = build_model(sec, msh, simulate(spec, volumes=[4.0]).material)
+    x = np.zeros(model.nu + model.np_)
+    x, P, _ = fe.newton(model, x, 2.0, rtol=1e-8, max_iter=25)
+    u = x[: model.nu]
+    pq = np.einsum("ieq,ie->eq", model._N, x[model.nu:][model._ep])
+    F5, F = model._F5(u), model._F(u)
+    mat = model.material
+    idx = tuple(np.array(v) for v in zip(*fe._COMP))
+
+    def general():
+        Pg, Ag, _, _ = mat.stress_tangent(F, model.c, pq)
+        return Pg[idx], Ag[idx[0][:, None], idx[1][:, None], idx[0], idx[1]]
+
+    import qdldl
+    from scipy.sparse.linalg import splu
+
+    K = model.tangent(model.residual_and_state(x, P)[2])
+    U = model._upper(K)
+    ldl = qdldl.Solver(U, upper=True)                  # the ordering / symbolic analysis
+    opts = dict(SymmetricMode=True)
+    pc = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=opts).perm_c
+    q = np.empty_like(pc)
+    q[pc] = np.arange(len(pc))                          # as Model.factor reuses it
+
+    cases = {"material: general 3x3 path": general,
+             "material: axisymmetric path": lambda: mat.stress_tangent_axi(F5, model.c, pq),
+             "factor: SuperLU LU, reused ordering": lambda: splu(
+                 K[q][:, q], permc_spec="NATURAL", diag_pivot_thresh=0.0, options=opts),
+             "factor: qdldl LDL^T refactorisation": lambda: ldl.update(U, upper=True)}
+    best = {k: math.inf for k in cases}
+    for _ in range(rounds):
+        for k, f in cases.items():
+            t0 = time.perf_counter()
+            f()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    keys = list(cases)
+    return [[keys[0], f"{1e3 * best[keys[0]]:.1f} ms", ""],
+            [keys[1], f"{1e3 * best[keys[1]]:.1f} ms", f"{best[keys[0]] / best[keys[1]]:.1f}x"],
+            [keys[2], f"{1e3 * best[keys[2]]:.1f} ms", ""],
+            [keys[3], f"{1e3 * best[keys[3]]:.1f} ms", f"{best[keys[2]] / best[keys[3]]:.1f}x"]]
+
+
+def answers(base: str, h: float, limiter: str = "none",
+            material: tuple = ("marechal-yeoh",),
+            with_stop: bool = False) -> tuple[list[list[str]], dict]:
+    """The v4 and sweep runs by ``base``'s code and ours, on the swimmer with ``limiter``;
+    ours with ``material`` (default: the base e567b89's law, the 0-100 % Yeoh, today's
+    named marechal-yeoh; () for the default material on both sides). ``with_stop``: the
+    state where a run stopped is compared too (else apart: the base may bracket it otherwise)."""
     tmp = tempfile.mkdtemp(prefix="moldgen-base-")
     arch = subprocess.run(["git", "-C", str(REPO), "archive", base], capture_output=True)
     if arch.returncode:
         raise RuntimeError(arch.stderr.decode().strip())
     subprocess.run(["tar", "-x", "-C", tmp], input=arch.stdout, check=True)
-    old = _probe(tmp, "none", h)
-    # the base's material (the 0-100 % Yeoh, today's named marechal-yeoh): the same law
-    new = _probe(str(REPO), "none", h, "marechal-yeoh")
+    old = _probe(tmp, limiter, h)
+    new = _probe(str(REPO), limiter, h, *material)
     rows = []
     for key in ("v4", "sweep"):
         a, b = old[key]["steps"], new[key]["steps"]
         # the requested steps (the last of a stopped run is where it stopped: compared apart)
-        na = len(a) - (1 if old[key]["stopped"] else 0)
-        nb = len(b) - (1 if new[key]["stopped"] else 0)
+        na = len(a) - (1 if old[key]["stopped"] and not with_stop else 0)
+        nb = len(b) - (1 if new[key]["stopped"] and not with_stop else 0)
         n = min(na, nb)
         worst = max((abs(y / x - 1.0) for ra, rb in zip(a[:n], b[:n]) for x, y in zip(ra, rb)
                      if abs(x) > 1e-12), default=0.0)
@@ -227,6 +293,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="ladder without 0.375 mm")
     ap.add_argument("--base", default="e567b89", help="commit whose answers to compare")
+    ap.add_argument("--base-default", default="1e78b42",
+                    help="commit whose answers on the default construction and material to "
+                         "compare (before the axisymmetric material path and the LDL^T)")
     ap.add_argument("--no-felupe", action="store_true")
     args = ap.parse_args()
     from moldgen import constants as C
@@ -239,11 +308,23 @@ def main() -> None:
     print()
     print(table(["case", "measured", "target", "verdict"], targets(spec)))
     print()
+    print("Kernels of one Newton iteration (swimmer, default mesh, its 2 kPa state; "
+          "best of 7, interleaved):")
+    print()
+    print(table(["kernel", "time", "speed-up"], kernels(spec)))
+    print()
     print(f"Answers against {args.base} (swimmer, --strain-limiter none, same mesh):")
     print()
     rows, new = answers(args.base, C.SIM_DEFAULT_H_MM)
     print(table(["run", "compared", "max rel. diff", "base s", "now s", "speed-up",
                  "stop base / now"], rows))
+    print()
+    print(f"Answers against {args.base_default} (swimmer, default construction and material, "
+          f"same mesh):")
+    print()
+    rows_d, _ = answers(args.base_default, C.SIM_DEFAULT_H_MM, spec.strain_limiter, (), True)
+    print(table(["run", "compared", "max rel. diff", "base s", "now s", "speed-up",
+                 "stop base / now"], rows_d))
     if not args.no_felupe:
         print()
         print(f"felupe side by side (swimmer, --strain-limiter none, P = "
