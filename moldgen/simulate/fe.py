@@ -381,7 +381,11 @@ class Model:
         # the upper triangle (row <= column) in the same CSC order, for the LDL^T
         upper = (ukey % nf) <= (ukey // nf)
         uindptr = np.searchsorted((ukey // nf)[upper], np.arange(nf + 1)).astype(np.int32)
-        self._pattern = dict(free=self.free.copy(), keep=keep, inv=inv, nnz=len(ukey),
+        # every value's slot in the CSC data; those of Dirichlet rows/columns go to one extra
+        # slot past the end (dropped), so the values need no boolean selection
+        slot = np.full(len(keep), len(ukey), dtype=np.intp)
+        slot[keep] = inv.ravel()
+        self._pattern = dict(free=self.free.copy(), slot=slot, nnz=len(ukey),
                              indices=(ukey % nf).astype(np.int32), indptr=indptr, n=nf,
                              upper=upper, uindices=(ukey[upper] % nf).astype(np.int32),
                              uindptr=uindptr)
@@ -394,7 +398,7 @@ class Model:
             self._perm = None
             self._ldl = None
         pt = self._pattern
-        data = np.bincount(pt["inv"], vals[pt["keep"]], pt["nnz"])
+        data = np.bincount(pt["slot"], vals, pt["nnz"] + 1)[:-1]
         return csc_matrix((data, pt["indices"], pt["indptr"]), shape=(pt["n"], pt["n"]))
 
     # --- the channel walls: follower pressure, its load stiffness, the channel volume ----
