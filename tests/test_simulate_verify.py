@@ -214,8 +214,17 @@ def test_einsum_assembly_equals_skfem_forms():
 def test_ldl_and_superlu_give_the_same_run(monkeypatch):
     """The linear solver changes rounding only: the same small run (with the sheet, volume
     control) by qdldl's LDL^T and by SuperLU's LU agrees to far below the reported accuracy."""
-    pytest.importorskip("qdldl")
+    qdldl = pytest.importorskip("qdldl")
+    from moldgen.simulate.material import material
+    from moldgen.simulate.run import build_model
+    from moldgen.simulate.section import mesh_section, section_from_spec
+
     spec = DesignSpec(R=20.0, theta=-1.5, name="small")
+    sec = section_from_spec(spec)
+    model = build_model(sec, mesh_section(sec, 1.5), material("marechal-ogden2"))
+    newton(model, np.zeros(model.nu + model.np_), 2.0, rtol=1e-8, max_iter=25)
+    # the LDL^T held (no fall-back to SuperLU on the way)
+    assert isinstance(model._ldl, qdldl.Solver) and not model._pivoting
     a = simulate(spec, volumes=[0.5, 1.0], h=1.5)
     monkeypatch.setenv("MOLDGEN_SOLVER", "superlu")
     b = simulate(spec, volumes=[0.5, 1.0], h=1.5)
