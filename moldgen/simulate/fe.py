@@ -29,12 +29,10 @@ import numpy as np
 from skfem import (Basis, BilinearForm, ElementTriP1, ElementTriP2, ElementVector, FacetBasis,
                    Functional, LinearForm, MeshTri)
 
-from moldgen.simulate.material import Material
+from moldgen.simulate.material import AXI_COMP, Material
 
 #: (i, j) of the five non-zero components of F, in this order: rr, rz, zr, zz, tt
-_COMP = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
-_I5 = np.array([i for i, _ in _COMP])
-_J5 = np.array([j for _, j in _COMP])
+_COMP = AXI_COMP
 TWO_PI = 2.0 * math.pi
 
 
@@ -318,6 +316,7 @@ class Model:
         self._Bt = np.ascontiguousarray(self._B.transpose(2, 3, 1, 0))
         self._Bwt = self._Bt * self._dxr[:, :, None, None]
         self._Ndx = self._N * self._dxr
+        self._Bw = self._B * self._dxr
         eu, ep = self.ub.element_dofs, self._ep
         self._uu = (np.repeat(eu, eu.shape[0], axis=0).ravel(), np.tile(eu, (eu.shape[0], 1)).ravel())
         self._up = (np.repeat(eu, ep.shape[0], axis=0).ravel(), np.tile(ep, (eu.shape[0], 1)).ravel())
@@ -327,12 +326,13 @@ class Model:
         self._pattern = None
         self._mip = None
         self._perm = None
+        self._ldl = None
         self._pivoting = False
 
     def _local(self, P5, A5, cof5, g, tangent: bool):
         """Volume residuals over the dofs and the local tangent blocks (kuu (e,12,12) etc)."""
         eu, ep = self.ub.element_dofs, self._ep
-        ru = np.bincount(eu.ravel(), np.einsum("iaeq,aeq->ie", self._B * self._dxr, P5).ravel(),
+        ru = np.bincount(eu.ravel(), np.einsum("iaeq,aeq->ie", self._Bw, P5).ravel(),
                          self.nu)
         rp = np.bincount(ep.ravel(), np.einsum("ieq,eq->ie", self._Ndx, g).ravel(), self.np_)
         if not tangent:
@@ -378,8 +378,17 @@ class Model:
         key = fc[keep] * nf + fr[keep]                   # CSC order: by column, then row
         ukey, inv = np.unique(key, return_inverse=True)
         indptr = np.searchsorted(ukey // nf, np.arange(nf + 1)).astype(np.int32)
-        self._pattern = dict(free=self.free.copy(), keep=keep, inv=inv, nnz=len(ukey),
-                             indices=(ukey % nf).astype(np.int32), indptr=indptr, n=nf)
+        # the upper triangle (row <= column) in the same CSC order, for the LDL^T
+        upper = (ukey % nf) <= (ukey // nf)
+        uindptr = np.searchsorted((ukey // nf)[upper], np.arange(nf + 1)).astype(np.int32)
+        # every value's slot in the CSC data; those of Dirichlet rows/columns go to one extra
+        # slot past the end (dropped), so the values need no boolean selection
+        slot = np.full(len(keep), len(ukey), dtype=np.intp)
+        slot[keep] = inv.ravel()
+        self._pattern = dict(free=self.free.copy(), slot=slot, nnz=len(ukey),
+                             indices=(ukey % nf).astype(np.int32), indptr=indptr, n=nf,
+                             upper=upper, uindices=(ukey[upper] % nf).astype(np.int32),
+                             uindptr=uindptr)
 
     def _free_matrix(self, vals):
         from scipy.sparse import csc_matrix
@@ -387,8 +396,9 @@ class Model:
         if self._pattern is None or not np.array_equal(self._pattern["free"], self.free):
             self._build_pattern()
             self._perm = None
+            self._ldl = None
         pt = self._pattern
-        data = np.bincount(pt["inv"], vals[pt["keep"]], pt["nnz"])
+        data = np.bincount(pt["slot"], vals, pt["nnz"] + 1)[:-1]
         return csc_matrix((data, pt["indices"], pt["indptr"]), shape=(pt["n"], pt["n"]))
 
     # --- the channel walls: follower pressure, its load stiffness, the channel volume ----
@@ -474,13 +484,27 @@ class Model:
         P, A, J, cof = self.material.stress_tangent(F, self.c, pq)
         return F, P, A, J, cof, pq
 
+    def _F5(self, u):
+        """The five components of F (rr, rz, zr, zz, tt) at the quadrature points (5, e, q)."""
+        g = np.einsum("iaeq,ie->aeq", self._B, u[self.ub.element_dofs])
+        g[0] += 1.0
+        g[3] += 1.0
+        g[4] += 1.0
+        return g
+
+    def state5(self, x):
+        """:meth:`state` in the five axisymmetric components, by the material's closed-form
+        axisymmetric path: (P5, A5, J, cof5, pq)."""
+        u, pr = self.split(x)
+        pq = np.einsum("ieq,ie->eq", self._N, pr[self._ep])
+        P5, A5, J, cof5 = self.material.stress_tangent_axi(self._F5(u), self.c, pq)
+        return P5, A5, J, cof5, pq
+
     def residual_and_state(self, x, pressure: float):
         """The residual R and the load vector f at x, and what the tangent needs (reused by
         :meth:`tangent`, so a Newton iteration evaluates the material once)."""
         u, pr = self.split(x)
-        F, P, A, J, cof, pq = self.state(x)
-        P5 = P[_I5, _J5]
-        cof5 = cof[_I5, _J5]
+        P5, A, J, cof5, pq = self.state5(x)
         ru, rp, _ = self._local(P5, None, cof5, J - 1.0 - pq / self.K, False)
         mem = None
         aux = []
@@ -497,8 +521,7 @@ class Model:
 
     def tangent(self, cache):
         """The free-dof tangent (CSC, fixed pattern) from residual_and_state's cache."""
-        A, cof5, mem, kf, _ = cache
-        A5 = A[_I5[:, None], _J5[:, None], _I5[None, :], _J5[None, :]]
+        A5, cof5, mem, kf, _ = cache
         kuu, kup, kpp = self._local_tangent(A5, cof5)
         vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
         if mem is not None:
@@ -528,16 +551,30 @@ class Model:
         return R, f, (self.tangent(cache) if tangent else None)
 
     def factor(self, K):
-        """LU of the free-dof tangent K: the ordering (minimum degree on K + K^T) is computed
-        once and reused; no pivoting (the tangent is symmetric quasi-definite -- u block
-        positive definite, p block negative definite -- in the stable range), falling back to
+        """Factor the free-dof tangent K (symmetric; quasi-definite -- u block positive
+        definite, p block negative definite -- in the stable range) without pivoting: LDL^T
+        by QDLDL (:func:`_qdldl`; its AMD ordering and symbolic factorisation computed once
+        for the fixed pattern, then numeric refactorisations) or, without qdldl, SuperLU LU
+        with the ordering (minimum degree on K + K^T) computed once and reused; falling back to
         SuperLU's partial pivoting for good when a solve is not accurate. Returns solve(b)."""
         from scipy.sparse.linalg import splu
 
-        opts = dict(SymmetricMode=True)
         if self._pivoting:
             lu = splu(K)
             return lu.solve
+        qd = None if self._ldl is False else _qdldl()
+        if qd is not None:
+            U = self._upper(K)
+            try:
+                if self._ldl is None:
+                    self._ldl = qd.Solver(U, upper=True)
+                else:
+                    self._ldl.update(U, upper=True)
+            except (ValueError, RuntimeError):   # a zero pivot: SuperLU from now on
+                self._ldl = False
+                return self.factor(K)
+            return self._checked(K, self._ldl.solve)
+        opts = dict(SymmetricMode=True)
         if self._perm is None:
             lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=opts)
             pc = lu.perm_c
@@ -553,12 +590,35 @@ class Model:
         def solve(b):
             y = np.empty_like(b)
             y[q] = lu.solve(b[q])
+            return y
+        return self._checked(K, solve)
+
+    def _upper(self, K):
+        """The upper triangle of K (CSC): sliced from the fixed pattern's values when K is
+        :meth:`_free_matrix`'s (no sort), else by scipy."""
+        from scipy.sparse import csc_matrix, triu
+
+        pt = self._pattern
+        if (pt is not None and K.format == "csc" and K.shape == (pt["n"], pt["n"])
+                and K.nnz == pt["nnz"] and np.array_equal(K.indptr, pt["indptr"])
+                and np.array_equal(K.indices, pt["indices"])):
+            return csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]),
+                              shape=K.shape)
+        return triu(K, format="csc")
+
+    def _checked(self, K, solve):
+        """``solve`` with its residual checked: an inaccurate solve (a tiny pivot without
+        pivoting) switches this model to SuperLU's partial pivoting for good."""
+        from scipy.sparse.linalg import splu
+
+        def checked(b):
+            y = solve(b)
             res = K @ y - b
             if not (np.all(np.isfinite(y)) and np.linalg.norm(res) <= 1e-8 * np.linalg.norm(b)):
                 self._pivoting = True
                 return splu(K).solve(b)
             return y
-        return solve
+        return checked
 
     def mip_start(self) -> None:
         """A new Newton solve: the membrane's geometric stiffness from n(e(u)) at first."""
@@ -585,13 +645,32 @@ class Model:
         return float(np.sum(self._fac["W"] * (-r * z * c[1])))
 
     def max_stretch(self, x) -> float:
-        F = self._F(self.split(x)[0])
-        C_ = np.einsum("ki...,kj...->...ij", F, F)
-        return float(np.sqrt(np.linalg.eigvalsh(C_).max()))
+        """The largest principal stretch at the quadrature points: the largest eigenvalue of
+        the in-plane block of C (closed form) or the hoop c3 = F_tt^2."""
+        a, b, c, d, t = self._F5(self.split(x)[0])
+        Crr, Crz, Czz = a * a + c * c, a * b + c * d, b * b + d * d
+        c1 = 0.5 * (Crr + Czz) + np.hypot(0.5 * (Crr - Czz), Crz)
+        return float(np.sqrt(max(c1.max(), (t * t).max())))
 
     def nodal_displacement(self, u):
         """(2, n_vertices) displacement at the mesh vertices."""
         return u[self.ub.nodal_dofs]
+
+
+def _qdldl():
+    """The qdldl module (QDLDL, Apache-2.0: an LDL^T factorisation for quasi-definite
+    matrices with reusable symbolic analysis, half the work of an LU of the symmetric
+    tangent), or None when it is not installed (SuperLU is used instead). MOLDGEN_SOLVER=superlu
+    forces SuperLU (for comparisons)."""
+    import os
+
+    if os.environ.get("MOLDGEN_SOLVER", "").lower() == "superlu":
+        return None
+    try:
+        import qdldl
+    except ImportError:
+        return None
+    return qdldl
 
 
 #: a Newton iteration whose residual grows past this factor of the best so far is abandoned
