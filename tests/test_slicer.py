@@ -179,18 +179,58 @@ def templates(tmp_path_factory):
     return build_templates(str(tmp_path_factory.getbasetemp() / "templates"))
 
 
-def test_every_template_part_slices_inside_the_volume(cura, templates, capsys):
-    """The acceptance test of the slicer work: each part's STL, each part as stored in the design's
-    3MF, and each one-plate STL, sliced by CuraEngine with the Ultimaker 2+ definition."""
-    from moldgen import printprep
-    from template_builds import part_meshes
+#: The one-plate STLs of the default run are sliced with 0.3 mm layers (a third of the layers of the
+#: definition's 0.1 mm, a third of the time): what their test checks -- the arranged parts'
+#: extrusion stays inside the 223 x 223 x 205 mm volume -- is the plate's x/y extent and its
+#: height, which the layer height does not change. ``test_plates_slice_with_the_definition``
+#: (slow) slices them with the definition's own settings.
+PLATE_FAST_SETTINGS = {"layer_height": 0.3, "layer_height_0": 0.3}
 
-    jobs: dict[str, Path] = {}
+
+def _template_jobs(templates) -> tuple[dict[str, Path], dict[str, Path]]:
+    """(parts, plates): job name -> STL of every part of every template, and of each plate."""
+    from moldgen import printprep
+
+    parts: dict[str, Path] = {}
+    plates: dict[str, Path] = {}
     for name, (out_dir, report) in templates.items():
         for key, entry in report["parts"].items():
             assert entry["file"].endswith(".stl")
-            jobs[f"{name}/{key}"] = out_dir / entry["file"]
-        jobs[f"{name}/plate"] = out_dir / printprep.plate_names(name)["stl"]
+            parts[f"{name}/{key}"] = out_dir / entry["file"]
+        plates[f"{name}/plate"] = out_dir / printprep.plate_names(name)["stl"]
+    return parts, plates
+
+
+def _slice_distinct(files: dict[str, Path], **kw) -> dict[str, S.SliceResult]:
+    """slice_many over the distinct files only: jobs whose STLs are byte for byte the same (the
+    coupon mould is one part for every design) share one slice of it."""
+    import hashlib
+
+    first: dict[str, str] = {}
+    alias = {job: first.setdefault(hashlib.sha256(p.read_bytes()).hexdigest(), job)
+             for job, p in files.items()}
+    results = S.slice_many({job: files[job] for job in first.values()}, **kw)
+    return {job: results[alias[job]] for job in files}
+
+
+def _print_results(title: str, results, capsys) -> None:
+    with capsys.disabled():
+        print(f"\n{title}:")
+        for job, r in results.items():
+            _assert_inside(r)
+            print(f"  {job:<22} {r.layers:4d} layers  {r.print_time_s / 3600:5.2f} h  "
+                  f"{r.filament_mm3 / 1000:6.2f} cm^3  {r.filament_m:5.2f} m  "
+                  f"{r.filament_g:5.1f} g  (sliced in {r.wall_s:.1f} s)")
+
+
+def test_every_template_part_slices_inside_the_volume(cura, templates, capsys):
+    """The acceptance test of the slicer work: each part's STL, each part as stored in the design's
+    3MF, and each one-plate STL, sliced by CuraEngine with the Ultimaker 2+ definition (the plates
+    with 0.3 mm layers: PLATE_FAST_SETTINGS)."""
+    from template_builds import part_meshes
+
+    parts, plates = _template_jobs(templates)
+    for name, (out_dir, report) in templates.items():
         # the 3MF copy of each part is the same mesh as its STL (so it slices the same)
         from_stl = part_meshes(report, out_dir)
         from_3mf = part_meshes(
@@ -198,17 +238,23 @@ def test_every_template_part_slices_inside_the_volume(cura, templates, capsys):
                                  for k, e in report["parts"].items()}}, out_dir)
         for key in from_stl:
             assert from_stl[key][1].shape == from_3mf[key][1].shape, (name, key)
+    jobs = {**parts, **plates}
     assert all(p.suffix == ".stl" and p.is_file() for p in jobs.values())
     # swimmer 3 parts, adhesion 2, gripper 3, each + its port pin and coupon mould, + 3 plates
     assert len(jobs) == 5 + 4 + 5 + 3
-    results = S.slice_many(jobs, jobs=os.cpu_count() or 1)  # raises naming any failed part
-    with capsys.disabled():
-        print("\nCuraEngine, Ultimaker 2+ definition:")
-        for job, r in results.items():
-            _assert_inside(r)
-            print(f"  {job:<22} {r.layers:4d} layers  {r.print_time_s / 3600:5.2f} h  "
-                  f"{r.filament_mm3 / 1000:6.2f} cm^3  {r.filament_m:5.2f} m  "
-                  f"{r.filament_g:5.1f} g  (sliced in {r.wall_s:.1f} s)")
+    n = os.cpu_count() or 1
+    results = _slice_distinct(parts, jobs=n)  # raises naming any failed part
+    results.update(S.slice_many(plates, jobs=n, settings=PLATE_FAST_SETTINGS))
+    _print_results("CuraEngine, Ultimaker 2+ definition (plates: 0.3 mm layers)", results, capsys)
+
+
+@pytest.mark.slow
+def test_plates_slice_with_the_definition(cura, templates, capsys):
+    """Each one-plate STL sliced with the Ultimaker 2+ definition's own settings (0.1 mm layers;
+    about a minute on 2 cores)."""
+    _, plates = _template_jobs(templates)
+    results = S.slice_many(plates, jobs=os.cpu_count() or 1)
+    _print_results("CuraEngine, Ultimaker 2+ definition", results, capsys)
 
 
 def test_cli_build_slice_adds_estimates_to_report_and_summary(cura, tmp_path):
