@@ -21,10 +21,18 @@ def run(*args):
     return CliRunner().invoke(main, ["simulate", *args], catch_exceptions=False)
 
 
-def test_swimmer_sweep_json_reports_where_it_stops(tmp_path):
-    out = tmp_path / "sim"
+@pytest.fixture(scope="module")
+def unreinforced_sweep(tmp_path_factory):
+    """The unreinforced swimmer's 0:30:5 kPa sweep on the coarse mesh, with ``--out``: run once,
+    read by the two tests below -- its JSON is the same with or without ``--out``."""
+    out = tmp_path_factory.mktemp("unreinforced") / "sim"
     res = run("--template", "swimmer", "--strain-limiter", "none", "--pressure", "0:30:5",
               "--json", "--mesh-size", "1.5", "--out", str(out))
+    return res, out
+
+
+def test_swimmer_sweep_json_reports_where_it_stops(unreinforced_sweep):
+    res, out = unreinforced_sweep
     assert res.exit_code == 0, res.output
     lines = [ln for ln in res.stdout.splitlines() if ln.strip()]
     data = json.loads(lines[-1])
@@ -83,18 +91,18 @@ def test_predict_with_simulated_profile():
     assert data["phi_deg"] == data["phi_deg"]  # finite
 
 
-def _sweep(*args):
-    res = run("--template", "swimmer", "--pressure", "0:30:5", "--json", "--mesh-size", "1.5",
-              *args)
+def _last_json(res):
     assert res.exit_code == 0, res.output
     return json.loads([ln for ln in res.stdout.splitlines() if ln.strip()][-1])
 
 
-def test_sheet_domes_the_swimmer_top_convex_and_doubles_its_range():
+def test_sheet_domes_the_swimmer_top_convex_and_doubles_its_range(unreinforced_sweep):
     """Issue 16's acceptance on the coarse mesh: with the default paper sheet the swimmer
     domes top-convex and reaches >= 2x the pressure of the unreinforced moulds, every
     requested step reported."""
-    paper, none = _sweep(), _sweep("--strain-limiter", "none")
+    paper = _last_json(run("--template", "swimmer", "--pressure", "0:30:5", "--json",
+                           "--mesh-size", "1.5"))
+    none = _last_json(unreinforced_sweep[0])
     assert paper["section"]["sheet"]["key"] == "paper" and none["section"]["sheet"] is None
     p_stop = paper["steps"][-1]["pressure_kpa"]
     assert p_stop >= 2.0 * none["steps"][-1]["pressure_kpa"]
