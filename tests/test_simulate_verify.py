@@ -337,8 +337,15 @@ def neo_wide():
 SWIMMER_SOLID = DesignSpec(R=38.0, theta=-1.5, n_fins=8, name="swimmer", strain_limiter="none")
 
 
-def test_volume_control_passes_the_pressure_maximum(neo_wide):
-    s = simulate(SWIMMER_SOLID, volumes=list(range(0, 100, 10)), material=neo_wide, h=1.5)
+@pytest.fixture(scope="module")
+def neo_wide_volume_run(neo_wide):
+    """The unreinforced swimmer injected to 90 mL with ``neo_wide`` (run once for the two tests
+    below)."""
+    return simulate(SWIMMER_SOLID, volumes=list(range(0, 100, 10)), material=neo_wide, h=1.5)
+
+
+def test_volume_control_passes_the_pressure_maximum(neo_wide_volume_run):
+    s = neo_wide_volume_run
     lp = s.limit_point
     assert lp is not None and lp["face"] == "bottom"
     P = [st.pressure_kpa for st in s.steps]
@@ -353,10 +360,10 @@ def test_volume_control_passes_the_pressure_maximum(neo_wide):
     assert max(s.steps[-1].strain_bottom[1]) > 2.0
 
 
-def test_pressure_control_stops_at_the_limit_point(neo_wide):
+def test_pressure_control_stops_at_the_limit_point(neo_wide, neo_wide_volume_run):
     s = simulate(SWIMMER_SOLID, pressures=[0, 4, 8, 12], material=neo_wide, h=1.5)
     assert s.stopped.startswith("limit point")
-    v = simulate(SWIMMER_SOLID, volumes=list(range(0, 100, 10)), material=neo_wide, h=1.5)
+    v = neo_wide_volume_run
     assert s.limit_point["pressure_kpa"] == pytest.approx(v.limit_point["pressure_kpa"],
                                                           rel=0.01)
     assert s.limit_point["face"] == "bottom"
