@@ -66,8 +66,16 @@ def _cli(*args) -> subprocess.CompletedProcess:
 
 
 def _cli_phi(*args) -> str:
-    """The page's display rule applied to the CLI's value: two decimals."""
-    return f"{json.loads(_cli('predict', '--json', *args).stdout)['phi_deg']:.2f}"
+    """The page's display rule applied to the CLI's value: two decimals. ``moldgen predict
+    --json`` in-process (click's runner; its real-process run is test_cli_predict's and
+    test_serve_api's; the build below stays a real process)."""
+    from click.testing import CliRunner
+
+    from moldgen.cli import main
+
+    res = CliRunner().invoke(main, ["predict", "--json", *args], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    return f"{json.loads(res.stdout)['phi_deg']:.2f}"
 
 
 def test_page_moves_theta_shows_cli_phi_and_downloads_the_cli_build(tmp_path):

@@ -52,9 +52,7 @@ def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
     expected_b = []
     for b in builds:
         spec = load_template("gripper", theta=b["theta"])
-        # the files' sha256 do not depend on the as-built verdict (it goes to report.json only),
-        # so the expected files are built without it: the server runs every verdict itself
-        expected_b.append(dict(build(spec, formats="stl", verify=False).manifest))
+        expected_b.append(dict(build(spec, formats="stl").manifest))
     tmp = tmp_path / "server-tmp"
     with running_server(tmp) as (base, _):
         jobs = [("predict", i) for i in range(n_predict)] + [("build", i) for i in range(n_build)]
