@@ -314,11 +314,17 @@ def test_kill9_then_rerun_completes_fast(tmp_path):
 
 @pytest.mark.parametrize("option,value,bad", [("--formats", "stl,obj", "obj"),
                                               ("--parts", "top,lid", "lid")])
-def test_cli_bad_part_or_format_name_is_one_line(tmp_path, option, value, bad):
+def test_cli_bad_part_or_format_name_is_one_line(tmp_path, option, value, bad, monkeypatch):
+    # in-process (click's runner): the message and exit code, not the process, are the point;
+    # test_cli_exit_code_and_summary runs the command as a real process
+    from click.testing import CliRunner
+
+    from moldgen.cli import main
+
+    monkeypatch.syspath_prepend(str(HERE))
     root = tmp_path / "cat"
-    cmd = [sys.executable, "-c", MAIN, "catalogue", "--theta", "0", option, value,
-           "--out", str(root), "--builder", STANDIN]
-    out = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
-    assert out.returncode == 1
-    assert f"{option} = '{bad}' is invalid" in out.stderr and "Traceback" not in out.stderr
+    out = CliRunner().invoke(main, ["catalogue", "--theta", "0", option, value,
+                                    "--out", str(root), "--builder", STANDIN])
+    assert out.exit_code == 1, out.output
+    assert f"{option} = '{bad}' is invalid" in out.stderr and "Traceback" not in out.output
     assert not root.exists()  # nothing written

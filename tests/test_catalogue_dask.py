@@ -50,7 +50,9 @@ def test_dask_equals_local_standin(tmp_path, cluster, monkeypatch):
 
 
 def test_bad_scheduler_is_a_clear_error(tmp_path, monkeypatch):
-    monkeypatch.setattr(pool, "DASK_CONNECT_TIMEOUT_S", 2.0)
+    # nothing listens on port 1: the connection is refused at once and retried until the
+    # timeout; half a second is enough to take the same path as the default's 20 s
+    monkeypatch.setattr(pool, "DASK_CONNECT_TIMEOUT_S", 0.5)
     with pytest.raises(cat.CatalogueError, match="cannot connect"):
         _run(tmp_path / "x", scheduler="tcp://127.0.0.1:1", builder="catalogue_standin:build_design",
              preview=False)
