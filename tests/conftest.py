@@ -18,5 +18,7 @@ import atexit as _atexit
 import shutil as _shutil
 import tempfile as _tempfile
 
-os.environ["MOLDGEN_CACHE_DIR"] = _tempfile.mkdtemp(prefix="moldgen-test-simcache-")
-_atexit.register(_shutil.rmtree, os.environ["MOLDGEN_CACHE_DIR"], True)
+# Under pytest-xdist the workers share the controller's folder (they inherit its environment).
+if not os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ["MOLDGEN_CACHE_DIR"] = _tempfile.mkdtemp(prefix="moldgen-test-simcache-")
+    _atexit.register(_shutil.rmtree, os.environ["MOLDGEN_CACHE_DIR"], True)
