@@ -44,20 +44,38 @@ def test_second_call_hits_and_equals_the_first(counted, tmp_path):
     assert len(files) == 1 and files[0].suffix == ".pkl"   # no temporary file left behind
 
 
+BASE = dict(pressures=[1.0], h=H)
+
+
+@pytest.fixture(scope="module")
+def base_entry(tmp_path_factory):
+    """The cache folder holding the one entry of ``_spec()`` under BASE, written once by a real
+    miss (the parametrised test below copies it instead of re-running the FE each time)."""
+    folder = tmp_path_factory.mktemp("base-cache") / "cache"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOLDGEN_CACHE_DIR", str(folder))
+        cache.simulate(_spec(), **BASE)
+    assert len(list(folder.iterdir())) == 1
+    return folder
+
+
 @pytest.mark.parametrize("change", [
     dict(pressures=[1.5]), dict(volumes=[0.1]), dict(h=2.0), dict(material="smooth-on-tds"),
     dict(channel_face="top"), dict(bond=0.4), dict(top_roof=1.5)])
-def test_each_option_misses(counted, change):
+def test_each_option_misses(counted, change, base_entry, tmp_path):
+    import shutil
+
+    shutil.copytree(base_entry, tmp_path / "cache")   # the fresh folder, holding BASE's entry
     spec = _spec()
-    base = dict(pressures=[1.0], h=H)
-    cache.simulate(spec, **base)
-    opts = {**base, **change}
+    cache.simulate(spec, **BASE)
+    assert len(counted) == 0            # BASE is cached ...
+    opts = {**BASE, **change}
     if "volumes" in change:
         opts.pop("pressures")
     cache.simulate(spec, **opts)
-    assert len(counted) == 2
-    cache.simulate(spec, **opts)        # and that one is cached in turn
-    assert len(counted) == 2
+    assert len(counted) == 1            # ... the changed option misses ...
+    cache.simulate(spec, **opts)        # ... and that one is cached in turn
+    assert len(counted) == 1
 
 
 def test_design_change_misses_but_the_name_does_not(counted):
