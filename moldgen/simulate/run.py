@@ -326,9 +326,10 @@ def _ballooning(step: Step, P: float, limit: float = C.SIM_MAX_SURFACE_STRETCH) 
 
 
 #: The deformed boundary is checked for crossings (contact, or a skin its elements no longer
-#: resolve) once an element stretches past this: below it neither can happen in these
-#: sections (the skins are >= 0.5 mm thick and their elements <= 5 mm long), and the check
-#: (~4 ms) stays out of ordinary runs.
+#: resolve) once an element stretches past this, so the check (~4 ms a state) stays out of
+#: ordinary runs: a crossing needs a skin thinned to a fraction of its elements' length or a
+#: bulge reaching another surface; the first ones measured came at max stretch 7.3-9.5 (the
+#: unreinforced swimmer and an R = 20 mm disk, meshes 0.5-1.5 mm; docs/simulate.md).
 SIM_CROSSING_CHECK_STRETCH = 3.0
 
 
