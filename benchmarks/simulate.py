@@ -17,10 +17,15 @@ commit, felupe side by side, and the mesh ladder.
    axisymmetric material path and the LDL^T): every reported step (the stop included)
    compared, and its times beside ours.
 3. felupe (GPL-3.0: installed here only, with ``pip install --target`` into a temporary
-   directory, never a dependency): the same node grid as quads (its mean-dilatation
-   nearly-incompressible solid (biquadratic Q2 quads, constant pressure per cell) with the same Yeoh constants and bulk modulus), follower
-   pressure on the channel walls at the pressure of our 4 mL point (--strain-limiter none:
-   felupe has no embedded membrane), 8 load increments; time and phi against ours.
+   directory, never a dependency): first its setup on the plane-strain thick tube against the
+   finite-strain closed form, then the swimmer section (--strain-limiter none: felupe has no
+   embedded membrane) on the same node grid as 9-node quads (its mean-dilatation
+   nearly-incompressible solid, Q2 with constant pressure per cell) with the same Yeoh
+   constants and bulk modulus, follower pressure on the channel walls at the pressure of our
+   4 mL point, 8 load increments; time, phi and dome height against ours. felupe's
+   axisymmetric fields take x_1 as the AXIAL and x_2 as the RADIAL coordinate: the points go
+   in as (z, r). (Until this was fixed they went in as (r, z) -- the section revolved about
+   its bottom face -- and felupe's phi was -46 % off ours; that run is shown as "former".)
 4. Mesh ladder: h = 1.5, 1.0, 0.75, 0.5, 0.375 mm (--quick: without 0.375, errors against
    0.5): time of the 4 mL point and of the sweep, and the error of phi and the channel volume
    at 4 mL and of the stop pressure against the finest mesh.
@@ -209,64 +214,241 @@ def _quad_grid(sec, h):
     return p[:, used].T.copy(), remap[q], wall, remap[idx[0, 0]], remap[idx[:, -1]]
 
 
-def felupe_side_by_side(pressure: float, phi_ours: float, t_ours: float, h: float) -> list:
-    tmp = tempfile.mkdtemp(prefix="felupe-")
-    inst = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
-                           "--target", tmp, "felupe", "tensortrax"], capture_output=True,
-                          text=True)
-    if inst.returncode:
-        return [["felupe", "not installed", inst.stderr.strip().splitlines()[-1], "", ""]]
-    sys.path.insert(0, tmp)
-    import felupe as fem
+_FELUPE_DIR: list[str] = []
+
+
+def _felupe():
+    """felupe (GPL-3.0), installed for this benchmark only with ``pip install --target`` into a
+    temporary directory (never a dependency, never imported by moldgen): the module, or the
+    pip error line."""
+    if not _FELUPE_DIR:
+        tmp = tempfile.mkdtemp(prefix="felupe-")
+        inst = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
+                               "--target", tmp, "felupe", "tensortrax"], capture_output=True,
+                              text=True)
+        if inst.returncode:
+            return inst.stderr.strip().splitlines()[-1]
+        _FELUPE_DIR.append(tmp)
+        sys.path.insert(0, tmp)
+    import warnings
+
+    warnings.filterwarnings("ignore", category=DeprecationWarning, module="felupe")
+    import felupe
+
+    return felupe
+
+
+#: felupe's Newton test divides the residual norm by (1e-3 + the reaction forces); a pressure
+#: load is self-equilibrated (reactions ~ 0), so its default 1.5e-8 asks an absolute residual
+#: below round-off (~1e-6 on the swimmer, whose first residual is ~2e6). 1e-2: an absolute
+#: residual < 1e-5, i.e. 1e-11 of the first one.
+FELUPE_TOL = 1e-2
+
+
+def _felupe_solid(fem, pts, quads, wall_faces_mask, c, bulk):
+    """felupe's Q2 nearly-incompressible axisymmetric solid on our (r, z) quad grid. felupe's
+    axisymmetric convention is x_1 = AXIAL, x_2 = RADIAL (felupe.FieldAxisymmetric: the radius
+    is mesh.points[:, 1]): the points go in as (z, r), and the quads reversed (the swap of the
+    axes turns them clockwise). Returns (mesh, field, items); point i of ``pts`` is point i of
+    the mesh (the midpoints follow), its displacement field[0].values[i] = (u_z, u_r)."""
+    import numpy as np
+
+    mesh = fem.mesh.convert(fem.Mesh(pts[:, ::-1].copy(), quads[:, ::-1].copy(), "quad"),
+                            order=2, calc_midfaces=True)
+    region = fem.RegionBiQuadraticQuad(mesh)
+    assert region.dV.min() > 0.0
+    field = fem.FieldContainer([fem.FieldAxisymmetric(region, dim=2)])
+    umat = fem.Hyperelastic(fem.yeoh, C10=c[0], C20=c[1], C30=c[2])
+    solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk)
+    # the pressure faces: surface faces all of whose 3 points are in the mask (corner points
+    # given; an edge's midpoint is in it when both its corners are)
+    mask = np.zeros(len(mesh.points), bool)
+    mask[: len(pts)] = wall_faces_mask
+    edges = mesh.cells[:, 4:8]
+    corners = np.stack([mesh.cells[:, [0, 1]], mesh.cells[:, [1, 2]], mesh.cells[:, [2, 3]],
+                        mesh.cells[:, [3, 0]]], axis=1)
+    mask[edges[mask[corners].all(axis=2)]] = True
+    bnd = fem.RegionBiQuadraticQuadBoundary(mesh, only_surface=True, mask=mask,
+                                            ensure_3d=True)
+    fb = fem.FieldContainer([fem.FieldAxisymmetric(bnd, dim=2)])
+    fb.link(field)
+    return mesh, field, solid, fem.SolidBodyPressure(fb), bnd
+
+
+def felupe_tube(mat_c=(10.269, 0.3908, 0.05), nr: int = 20) -> list:
+    """felupe's setup (as in felupe_side_by_side) on the plane-strain thick tube a = 5 <= r <=
+    b = 10 mm (u_z = 0 everywhere) under internal follower pressure, against the
+    finite-strain incompressible closed form P = int_{r_a}^{r_b} 2 W'(I1) (lam^2 - lam^-2)
+    dr / r, lam^2 = r^2 / (r^2 - (r_a^2 - a^2)) (Ogden, Non-linear Elastic Deformations,
+    sec. 5.3; the same solution tests/test_simulate_verify.py checks ours with), evaluated
+    with scipy here. Also the benchmark's former point order (r, z), which felupe takes as
+    (axial, radial)."""
+    fem = _felupe()
+    if isinstance(fem, str):
+        return [["felupe", "not installed", fem, "", ""]]
+    import numpy as np
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    a, b, length = 5.0, 10.0, 1.0
+    c1, c2, c3 = mat_c
+    bulk = 1000.0 * 2.0 * c1
+
+    def pressure(ua):
+        k = (a + ua) ** 2 - a * a
+
+        def f(r):
+            lam2 = r * r / (r * r - k)
+            x = lam2 + 1.0 / lam2 - 2.0
+            return 2.0 * (c1 + 2 * c2 * x + 3 * c3 * x * x) * (lam2 - 1.0 / lam2) / r
+        return quad(f, a + ua, math.sqrt(b * b + k), epsabs=1e-13, epsrel=1e-12)[0]
+
+    r = np.linspace(a, b, nr + 1)
+    z = np.linspace(0.0, length, 3)
+    R, Z = np.meshgrid(r, z)
+    pts = np.stack([R.ravel(), Z.ravel()], axis=1)
+    idx = np.arange(pts.shape[0]).reshape(Z.shape)
+    quads = np.stack([idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(),
+                      idx[1:, :-1].ravel()], axis=1)
+    inner = np.isclose(pts[:, 0], a)
+    node = int(np.flatnonzero(inner & np.isclose(pts[:, 1], 0.0))[0])
+    Ps = [2.0, 4.0, 6.0, 8.0]
+    rows = []
+    for order in ("(z, r): felupe's (axial, radial)", "(r, z): the former benchmark"):
+        if order.startswith("(z"):
+            mesh, field, solid, load, _ = _felupe_solid(fem, pts, quads, inner, mat_c, bulk)
+            comp = 1                                  # u_r
+        else:                                         # as the benchmark was: r taken as axial
+            mesh = fem.mesh.convert(fem.Mesh(pts, quads, "quad"), order=2, calc_midfaces=True)
+            region = fem.RegionBiQuadraticQuad(mesh)
+            field = fem.FieldContainer([fem.FieldAxisymmetric(region, dim=2)])
+            solid = fem.SolidBodyNearlyIncompressible(
+                fem.Hyperelastic(fem.yeoh, C10=c1, C20=c2, C30=c3), field, bulk=bulk)
+            m9 = np.isclose(mesh.points[:, 0], a)
+            bnd = fem.RegionBiQuadraticQuadBoundary(mesh, only_surface=True, mask=m9,
+                                                    ensure_3d=True)
+            fb = fem.FieldContainer([fem.FieldAxisymmetric(bnd, dim=2)])
+            fb.link(field)
+            load = fem.SolidBodyPressure(fb)
+            comp = 0
+        fix = np.ones(len(mesh.points), bool)
+        bcs = {"uz": fem.Boundary(field[0], mask=fix, skip=(0, 1) if comp == 1 else (1, 0))}
+        got, err = [], ""
+        step = fem.Step(items=[solid, load], ramp={load: np.array(Ps)}, boundaries=bcs)
+        try:
+            fem.Job(steps=[step], plugins=[lambda ctx, st: got.append(
+                float(field[0].values[node, comp]))]).evaluate(verbose=0, tol=FELUPE_TOL)
+        except Exception as exc:               # noqa: BLE001 -- reported, not hidden
+            err = type(exc).__name__
+        for P, u in zip(Ps, got):
+            ue = brentq(lambda v: pressure(v) - P, 1e-9, 50.0, xtol=1e-12)
+            rows.append([order, f"{P:g}", f"{ue:.5f}", f"{u:.5f}", f"{u / ue - 1:+.2e}"])
+        if err:
+            rows.append([order, f"{Ps[len(got)]:g}", "", f"no solution ({err})", ""])
+    return rows
+
+
+def felupe_side_by_side(pressure: float, h: float, increments: int = 8,
+                        former: bool = True) -> list:
+    """felupe and ours on the swimmer section without its sheet (--strain-limiter none: felupe
+    has no embedded membrane), marechal-yeoh (the same Yeoh constants and bulk modulus), at
+    gauge pressure ``pressure``: the same node grid as 9-node quads, follower pressure on the
+    channel walls (the faces of the removed channel quads), u_z = 0 at the inner bottom
+    corner, u_r = 0 on the axis; phi from the rim face's end nodes and the dome height from
+    the bottom face, as moldgen.simulate.run.measure takes them. ``former``: also the run as
+    this benchmark made it before (points as (r, z), which felupe reads as (axial, radial):
+    the section revolved about its bottom face's line z = 0 instead of the axis r = 0)."""
+    fem = _felupe()
+    if isinstance(fem, str):
+        return [["felupe", "not installed", fem, "", "", ""]]
     import numpy as np
 
     from moldgen.simulate.material import material
-    from moldgen.simulate.section import section_from_spec
+    from moldgen.simulate.run import simulate
+    from moldgen.simulate.section import mesh_section, section_from_spec
     from moldgen.spec import load_template
 
     spec = dataclasses.replace(load_template("swimmer"), strain_limiter="none")
     sec = section_from_spec(spec)
-    pts, quads, wall, corner, rim = _quad_grid(sec, h)
     mat = material("marechal-yeoh")
+    if not np.allclose(mesh_section(sec, h).modulus, 1.0):
+        return [["felupe", "skipped", "layer moduli differ (E_f != E_s)", "", "", ""]]
+    ours = simulate(spec, pressures=[pressure], material="marechal-yeoh", h=h)
+    pts, quads, wall, corner, rim = _quad_grid(sec, h)
     t0 = time.perf_counter()
-    mesh = fem.mesh.convert(fem.Mesh(pts, quads, "quad"), order=2, calc_midfaces=True)
-    region = fem.RegionBiQuadraticQuad(mesh)
-    field = fem.FieldContainer([fem.FieldAxisymmetric(region, dim=2)])
-    E = np.where(pts[quads].mean(axis=1)[:, 1] < sec.h_f, sec.E_ratio, 1.0)
-    if not np.allclose(E, 1.0):
-        return [["felupe", "skipped", "layer moduli differ (E_f != E_s)", "", ""]]
-    umat = fem.Hyperelastic(fem.yeoh, C10=mat.c[0], C20=mat.c[1], C30=mat.c[2])
-    solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=mat.bulk)
-    # the channel walls: faces whose corner nodes touch a removed (channel) quad
-    wall9 = np.zeros(len(mesh.points), bool)
-    wall9[: len(pts)] = wall
-    edges = mesh.cells[:, 4:8]
-    corners = np.stack([mesh.cells[:, [0, 1]], mesh.cells[:, [1, 2]], mesh.cells[:, [2, 3]],
-                        mesh.cells[:, [3, 0]]], axis=1)
-    on = wall[corners].all(axis=2)
-    wall9[edges[on]] = True
-    bnd = fem.RegionBiQuadraticQuadBoundary(mesh, only_surface=True, mask=wall9,
-                                            ensure_3d=True)
-    fb = fem.FieldContainer([fem.FieldAxisymmetric(bnd, dim=2)])
-    fb.link(field)
-    load = fem.SolidBodyPressure(fb)
+    mesh, field, solid, load, bnd = _felupe_solid(fem, pts, quads, wall, mat.c, mat.bulk)
+    # every channel ring's four walls and nothing else: as many faces as our channel-wall
+    # facets, none on the section's outer boundary (r = R_in, R; z = 0, H)
+    fx = (mesh.points[bnd.mesh.cells_faces])[..., ::-1]                # (face, 3, (r, z))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    outer = (np.isclose(fx, lo) | np.isclose(fx, hi)).all(axis=1).any(axis=1)
+    n_faces = f"{len(fx)} wall faces ({int(outer.sum())} outer)"
     mask = np.zeros(len(mesh.points), bool)
     mask[corner] = True
-    bcs = {"uz": fem.Boundary(field[0], mask=mask, skip=(1, 0))}
+    bcs = {"uz": fem.Boundary(field[0], mask=mask, skip=(0, 1))}       # component 0: u_z
     if sec.R_in == 0.0:
-        bcs["axis"] = fem.Boundary(field[0], fx=0.0, skip=(0, 1))
-    step = fem.Step(items=[solid, load], ramp={load: pressure * np.linspace(0, 1, 9)[1:]},
-                    boundaries=bcs)
-    fem.Job(steps=[step]).evaluate(verbose=0)
+        bcs["axis"] = fem.Boundary(field[0], fy=0.0, skip=(1, 0))     # radius 0: u_r = 0
+    ramp = pressure * np.linspace(0, 1, increments + 1)[1:]
+    step = fem.Step(items=[solid, load], ramp={load: ramp}, boundaries=bcs)
+    fem.Job(steps=[step]).evaluate(verbose=0, tol=FELUPE_TOL)
     dt = time.perf_counter() - t0
-    x = mesh.points + field[0].values
+    x = (mesh.points + field[0].values)[: len(pts), ::-1]           # back to (r, z)
     rim_sorted = rim[np.argsort(pts[rim, 1])]
     d = x[rim_sorted[-1]] - x[rim_sorted[0]]
     phi = math.degrees(math.atan2(d[0], d[1]))
-    return [["felupe 11 (Q2 9-node, mean dilatation), same grid as quads",
-             f"{field[0].values.size + len(quads)} dofs", f"{dt:.2f} s", f"{phi:.3f}",
-             f"{phi / phi_ours - 1:+.1%} vs ours"],
-            ["moldgen (P2/P1, this mesh)", "", f"{t_ours:.2f} s", f"{phi_ours:.3f}", ""]]
+    bottom = np.flatnonzero(np.isclose(pts[:, 1], 0.0))
+    bottom = bottom[np.argsort(pts[bottom, 0])]
+    dome = float(x[bottom[0], 1] - x[bottom[-1], 1])
+    s4 = ours.steps[-1]
+    rows = []
+    if former:
+        phi_f, dome_f, t_f = _felupe_former(fem, pts, quads, wall, corner, rim, mat, pressure,
+                                            increments, sec.R_in == 0.0)
+        rows.append(["felupe, the former point order (r, z) = (axial, radial) to felupe", "",
+                     f"{t_f:.2f} s", f"{phi_f:.3f} ({phi_f / s4.phi_deg - 1:+.1%})",
+                     f"{dome_f:.3f} ({dome_f / s4.dome_height_mm - 1:+.1%})"])
+    return rows + [["felupe 11 (Q2 9-node, mean dilatation), same grid as quads",
+             f"{field[0].values.size + len(quads)} dofs, {n_faces}",
+             f"{dt:.2f} s", f"{phi:.3f} ({phi / s4.phi_deg - 1:+.1%})",
+             f"{dome:.3f} ({dome / s4.dome_height_mm - 1:+.1%})"],
+            ["moldgen (P2/P1, this mesh)",
+             f"{ours.mesh['dofs']} dofs, {len(ours_facets(sec, h))} wall facets",
+             f"{ours.elapsed_s:.2f} s", f"{s4.phi_deg:.3f}", f"{s4.dome_height_mm:.3f}"]]
+
+
+def _felupe_former(fem, pts, quads, wall, corner, rim, mat, pressure, increments, axis):
+    """The side by side as this benchmark ran it before (points (r, z) straight into felupe,
+    whose FieldAxisymmetric takes the SECOND coordinate as the radius): (phi, dome, time)."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    mesh, field, solid, load, _ = _felupe_solid(fem, pts[:, ::-1], quads[:, ::-1], wall,
+                                                mat.c, mat.bulk)
+    mask = np.zeros(len(mesh.points), bool)
+    mask[corner] = True
+    bcs = {"uz": fem.Boundary(field[0], mask=mask, skip=(1, 0))}
+    if axis:
+        bcs["axis"] = fem.Boundary(field[0], fx=0.0, skip=(0, 1))
+    ramp = pressure * np.linspace(0, 1, increments + 1)[1:]
+    fem.Job(steps=[fem.Step(items=[solid, load], ramp={load: ramp}, boundaries=bcs)]).evaluate(
+        verbose=0)
+    dt = time.perf_counter() - t0
+    x = (mesh.points + field[0].values)[: len(pts)]
+    rs = rim[np.argsort(pts[rim, 1])]
+    d = x[rs[-1]] - x[rs[0]]
+    bottom = np.flatnonzero(np.isclose(pts[:, 1], 0.0))
+    bottom = bottom[np.argsort(pts[bottom, 0])]
+    return (math.degrees(math.atan2(d[0], d[1])), float(x[bottom[0], 1] - x[bottom[-1], 1]),
+            dt)
+
+
+def ours_facets(sec, h):
+    """Our channel-wall (pressure) facets on the mesh of size h."""
+    from moldgen.simulate.material import material
+    from moldgen.simulate.run import build_model
+    from moldgen.simulate.section import mesh_section
+
+    return build_model(sec, mesh_section(sec, h), material("marechal-yeoh")).pressure_facets
 
 
 def ladder(spec, sizes) -> list[list[str]]:
@@ -327,13 +509,17 @@ def main() -> None:
                  "stop base / now"], rows_d))
     if not args.no_felupe:
         print()
-        print(f"felupe side by side (swimmer, --strain-limiter none, P = "
+        print("felupe's setup on the plane-strain thick tube (5-10 mm, Yeoh 10.269/0.3908/0.05 "
+              "kPa, K = 1000 mu) against the finite-strain closed form:")
+        print()
+        print(table(["point order", "P kPa", "u_a closed form", "u_a felupe", "rel"],
+                    felupe_tube()))
+        print()
+        print(f"felupe side by side (swimmer, --strain-limiter none, marechal-yeoh, P = "
               f"{new['v4']['steps'][-1][0]:.4g} kPa = our 4 mL point):")
         print()
-        v4 = new["v4"]
-        print(table(["solver", "dofs", "time", "phi deg", ""],
-                    felupe_side_by_side(v4["steps"][-1][0], v4["steps"][-1][2], v4["t"],
-                                        C.SIM_DEFAULT_H_MM)))
+        print(table(["solver", "dofs", "time", "phi deg", "dome mm"],
+                    felupe_side_by_side(new["v4"]["steps"][-1][0], C.SIM_DEFAULT_H_MM)))
     sizes = [1.5, 1.0, 0.75, 0.5] if args.quick else [1.5, 1.0, 0.75, 0.5, 0.375]
     print()
     print(f"Mesh ladder (swimmer, default construction; errors against h = {sizes[-1]} mm):")
