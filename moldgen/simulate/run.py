@@ -505,7 +505,8 @@ def _through_fold(prob: _Problem, path: _Path, target: float,
         unresolved = _unresolved(stn)
         if unresolved:
             path.stopped = (f"snap-through at V_in = {v_fold:.4g} mL (P = {path.P:.4g} kPa): "
-                            f"the unstable path beyond it is not resolved -- {unresolved}")
+                            f"the unstable path beyond it is not resolved: "
+                            f"{unresolved.split(': ', 1)[1]}")
             path.snaps.append(_snap(before, None, v_fold, v_low))
             return False
         if vn > v_fold:
@@ -522,7 +523,8 @@ def _through_fold(prob: _Problem, path: _Path, target: float,
                 path.snaps.append(_snap(before, step, v_fold, v_low, resolved=False))
                 path.stopped = (f"snap-through at V_in = {v_fold:.4g} mL (P = {path.P:.4g} "
                                 f"kPa): the state it snaps to (P = {Pl:.4g} kPa, max stretch "
-                                f"{step.max_stretch:.3g}) is not resolved -- {unresolved}")
+                                f"{step.max_stretch:.3g}) is not resolved: "
+                                f"{unresolved.split(': ', 1)[1]}")
                 return False
             path.accept(prob, xl, Pl, land, step)
             path.prev = (x1, P1, v1) if v1 < land else None
