@@ -407,6 +407,18 @@ def test_volume_control_stops_before_an_unresolved_state():
     assert _brute(s.steps[-1].outline) == 0
 
 
+def test_table_says_when_the_volumes_end_before_a_maximum():
+    """A volume run whose pressure still rises at its last volume has no limit point, and the
+    table says so; a pressure run (which stops at a maximum itself) never prints that line."""
+    from moldgen.simulate.output import table
+
+    v = simulate(SWIMMER_SOLID, volumes=[2.0, 4.0], h=1.5)
+    assert v.limit_point is None and v.steps[-1].pressure_kpa > v.steps[-2].pressure_kpa
+    assert "limit point: none within the requested volumes" in table(v)
+    p = simulate(SWIMMER_SOLID, pressures=[1.0, 2.0], h=1.5)
+    assert "none within the requested volumes" not in table(p)
+
+
 @pytest.mark.slow
 def test_volume_control_finds_the_snap_through():
     """The swimmer without its sheet (the whole-curve material): past the limit point the

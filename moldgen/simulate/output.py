@@ -65,7 +65,7 @@ def table(sim) -> str:
         lp = sim.limit_point
         lines.append(f"limit point: P = {lp['pressure_kpa']:.4g} kPa at V_in = "
                      f"{lp['input_volume_ml']:.4g} mL ({lp['note']})")
-    elif sim.control.startswith("volume") and len(sim.steps) >= 2 \
+    elif sim.control == "volume" and len(sim.steps) >= 2 \
             and sim.steps[-1].pressure_kpa > sim.steps[-2].pressure_kpa:
         lines.append("limit point: none within the requested volumes (the pressure is still "
                      "rising at the last one)")
