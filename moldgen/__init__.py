@@ -6,11 +6,11 @@ The Python API (README, "Python API")::
 
     from moldgen import DesignSpec, build, load_template, predict
     spec = load_template("gripper")
-    predict(spec).phi_deg                    # the model only
+    predict(spec).phi_deg                    # the moulds as built at 4 mL (section FE)
     result = build(spec, out="out/gripper")  # moulds, 3MF, casting sheet, report.json
 
 Importing this package is cheap: every name below is imported on first use (``predict`` imports
-numpy, ``build`` the CAD kernel only when it builds), so ``moldgen --help`` and
+numpy and the FE, ``build`` the CAD kernel only when it builds), so ``moldgen --help`` and
 ``moldgen predict`` load neither manifold3d nor trimesh.
 """
 
@@ -25,7 +25,8 @@ _LAZY = {
     "load_template": ("moldgen.spec", "load_template"),
     "load_spec": ("moldgen.spec", "load_spec"),
     "TEMPLATES": ("moldgen.spec", "TEMPLATES"),
-    "predict": ("moldgen.model", "predict"),
+    "predict": ("moldgen.prediction", "predict"),
+    "DesignPrediction": ("moldgen.prediction", "DesignPrediction"),
     "build": ("moldgen.build", None),
     "build_design": ("moldgen.build", "build_design"),
     "BuildOptions": ("moldgen.result", "BuildOptions"),

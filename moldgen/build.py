@@ -198,21 +198,19 @@ def make_design(spec: DesignSpec, options: BuildOptions,
         from moldgen import slicer
 
         slicer.find_slicer()  # no CuraEngine: say so before the CSG
-    prediction = _prediction(spec)
-    warnings = list(prediction.warnings) + lay.warnings
     verdict = _start_verdict(spec, options)
 
     import manifold3d  # noqa: F401  (import the kernel before timing the parts)
 
     try:
-        parts, files, threemf = _part_files(spec, options, [_BUILDERS[p](spec, lay)
-                                                             for p in options.parts])
-        as_built = verdict.result() if verdict is not None else None
+        built = [_BUILDERS[p](spec, lay) for p in options.parts]
+        as_built, stepped_phi = verdict.result() if verdict is not None else (None, None)
     finally:
         if verdict is not None:
             verdict.cancel()
-    if as_built is not None and not as_built.domes_as_annotated:
-        warnings.append(as_built_warning(as_built, prediction))
+    prediction = _prediction(spec, as_built)
+    parts, files, threemf = _part_files(spec, options, built, prediction)
+    warnings = list(lay.warnings) + list(prediction.warnings)
     warnings += [f"{p.key}: cast volume differs from the analytic value by more than "
                  f"{VOLUME_RTOL:.1%} (coarse --tolerance?)" for p in parts
                  if p.cavity is not None
@@ -220,7 +218,9 @@ def make_design(spec: DesignSpec, options: BuildOptions,
     from moldgen.procedure import bench_for
 
     sheet, casting_data = casting.casting_files(spec, _cast_volumes(spec, lay, parts),
-                                                bench_for(spec, lay, prediction, parts))
+                                                bench_for(spec, lay, prediction, parts,
+                                                          stepped_phi=stepped_phi),
+                                                prediction=prediction.headline_line())
     files.update(sheet)
     extras: dict[str, Any] = {}
     if options.plate:
@@ -231,7 +231,7 @@ def make_design(spec: DesignSpec, options: BuildOptions,
     if options.preview:
         from moldgen import preview
 
-        pictures = preview.preview_files(spec, lay, prediction)
+        pictures = preview.preview_files(spec, lay, prediction.plate)
         files.update(pictures)
         extras["preview"] = dict(zip(("layout", "profile"), pictures))
     manifest = {name: export.sha256_bytes(data) for name, data in files.items()}
@@ -250,10 +250,13 @@ def make_design(spec: DesignSpec, options: BuildOptions,
                        build_s=time.perf_counter() - t_start, **extras)
 
 
-def _part_files(spec: DesignSpec, options: BuildOptions, built: list) -> tuple:
+def _part_files(spec: DesignSpec, options: BuildOptions, built: list, prediction) -> tuple:
     """``(parts with their file names, {file name: bytes}, the report's "3mf")`` of the built
     ``(PartResult, {"stl": bytes, "svg": bytes})`` pairs: each part's STL, the fins' outline,
-    the design's 3MF."""
+    the design's 3MF; the STL headers and the 3MF's metadata carry ``prediction``'s as-built
+    headline."""
+    from moldgen import stl
+
     names = file_names(spec, options.parts, options.formats)
     parts = tuple(dataclasses.replace(p, file=names.get(p.key, names.get("3mf")),
                                       svg=names.get("fins_svg") if p.name == "fins" else None)
@@ -261,13 +264,13 @@ def _part_files(spec: DesignSpec, options: BuildOptions, built: list) -> tuple:
     files: dict[str, bytes] = {}
     for p, data in built:
         if "stl" in options.formats:
-            files[names[p.key]] = data["stl"]
+            files[names[p.key]] = stl.with_header(data["stl"], prediction.stl_header())
         if "svg" in data:
             files[names["fins_svg"]] = data["svg"]
         files.update(data.get("extra", {}))  # e.g. the sheet's cutting outline (SVG, DXF)
     threemf = None
     if "3mf" in options.formats:
-        files[names["3mf"]], objects = _design_3mf(spec, parts)
+        files[names["3mf"]], objects = _design_3mf(spec, parts, prediction.metadata())
         threemf = {"file": names["3mf"], "objects": objects, "unit": "millimeter"}
     return parts, files, threemf
 
@@ -309,7 +312,8 @@ def _cast_volumes(spec: DesignSpec, lay, parts: tuple[PartResult, ...]) -> dict[
     return vols
 
 
-def _design_3mf(spec: DesignSpec, parts: tuple[PartResult, ...]) -> tuple[bytes, list[str]]:
+def _design_3mf(spec: DesignSpec, parts: tuple[PartResult, ...],
+                metadata=None) -> tuple[bytes, list[str]]:
     """The design's 3MF: every printed copy of every part as a named object, laid out on the
     bed by the plate packer (:func:`moldgen.plate.arrange`): unrotated where they fit so, else
     with quarter turns about z baked into the objects' vertices (as the plate does). Parts that
@@ -343,7 +347,8 @@ def _design_3mf(spec: DesignSpec, parts: tuple[PartResult, ...]) -> tuple[bytes,
         for (name, p), ((x0, y0, _), (x1, _, _)) in zip(objects, boxes):
             placed.append((name, p.vertices, p.faces, (x - x0, -y0)))
             x += x1 - x0 + PLATE_SPACING_MM
-    return checked_3mf(placed, title=spec.name), [name for name, _ in objects]
+    return (checked_3mf(placed, title=spec.name, metadata=metadata),
+            [name for name, _ in objects])
 
 
 # --- parts -----------------------------------------------------------------------------------
@@ -439,10 +444,15 @@ _BUILDERS = {"top": _build_top, "bottom": _build_bottom, "assistor": _build_assi
              "fins": _build_fins, "coupon": _build_coupon, "pin": _build_pin}
 
 
-def _prediction(spec):
-    from moldgen.model import predict
+def _prediction(spec, as_built):
+    """The design's one prediction: the verdict's as-built points and the plate block (whose
+    simulated misfit is read from the verdict's own run)."""
+    from moldgen.prediction import DesignPrediction, plate_prediction, predict
 
-    return predict(spec)
+    if as_built is None:
+        return predict(spec, verify=False)
+    return DesignPrediction(spec=spec, plate=plate_prediction(spec, as_built=as_built),
+                            as_built=as_built)
 
 
 def _start_verdict(spec: DesignSpec, options: BuildOptions):
@@ -457,23 +467,16 @@ def _start_verdict(spec: DesignSpec, options: BuildOptions):
 
     if options.material:
         load_material(options.material)  # a bad name or file fails here, before the CSG
+    from moldgen.procedure import stepped_phi
+
+    def run():
+        # the verdict, then the casting sheet's h_f sensitivity (one more 4 mL run)
+        return as_built(spec, material=options.material), stepped_phi(spec, options.material)
+
     pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="moldgen-verdict")
-    future = pool.submit(as_built, spec, material=options.material)
+    future = pool.submit(run)
     pool.shutdown(wait=False)
     return future
-
-
-def as_built_warning(verdict, prediction) -> str:
-    """The warning for moulds whose section FE does not dome as the plate models annotate."""
-    pts = "; ".join(f"{p.label}: phi {p.phi_deg:+.2f} deg at {p.pressure_kpa:.3g} kPa"
-                    for p in verdict.points)
-    return (f"as built ({verdict.construction}), the section FE has the {verdict.convex_face} "
-            f"face convex ({pts}) while the plate model annotates phi "
-            f"{prediction.phi_deg:+.2f} deg: these moulds do not dome as annotated; "
-            + ("use a reinforced strain limiter (--strain-limiter paper|fibreglass|silk)"
-               if verdict.construction.startswith("no sheet") else
-               "a stiffer sheet (--sheet-stiffness) or a thinner roof (--hs, --hc) would help; "
-               "run `moldgen simulate` to see the section"))
 
 
 class _CallableModule(types.ModuleType):

@@ -113,8 +113,10 @@ def _fmt_range(lo_hi: tuple[float, float]) -> str:
 
 
 def casting_sheet(spec: Any, volumes: Mapping[str, float], *,
-                  name: str | None = None, bench: Any = None) -> tuple[str, dict[str, Any]]:
-    """Markdown text and dict of the casting sheet.
+                  name: str | None = None, bench: Any = None,
+                  prediction: str | None = None) -> tuple[str, dict[str, Any]]:
+    """Markdown text and dict of the casting sheet (``prediction``: the design's as-built
+    headline line, :meth:`moldgen.prediction.DesignPrediction.headline_line`).
 
     ``volumes``: silicone volume per cast layer, mm^3, with keys ``top`` and ``bottom`` (the
     cavities of the two moulds); ``bond`` optional (default: bottom-layer area x
@@ -139,6 +141,7 @@ def casting_sheet(spec: Any, volumes: Mapping[str, float], *,
     total_mix = sum(b["mix_g"] for b in batches)
     data: dict[str, Any] = {
         "design": name or getattr(spec, "name", "") or "design",
+        "prediction": prediction,
         "material": "Ecoflex 00-50 (Smooth-On)",
         "mix_ratio": "1A:1B by weight",
         "density_g_cm3": C.ECOFLEX_0050_DENSITY_G_CM3,
@@ -287,7 +290,10 @@ def _steps(tube_od: float) -> list[str]:
 
 
 def _markdown(d: Mapping[str, Any]) -> str:
-    lines = [f"# Casting sheet: {d['design']}", "",
+    lines = [f"# Casting sheet: {d['design']}", ""]
+    if d.get("prediction"):
+        lines += [f"What these moulds will do: {d['prediction']}.", ""]
+    lines += [
              f"Material: **{d['material']}**, mixed **{d['mix_ratio']}**, density "
              f"{d['density_g_cm3']:g} g/cm^3. Pot life **{d['pot_life_min']:g} min** at 23 C. "
              f"Amounts include a waste factor of {d['waste_factor']:g} (cup and stick) and a "
@@ -332,10 +338,10 @@ def sheet_name(design: str) -> str:
     return f"{design}-casting.md"
 
 
-def casting_files(spec: Any, volumes: Mapping[str, float], bench: Any = None
-                  ) -> tuple[dict[str, bytes], dict]:
+def casting_files(spec: Any, volumes: Mapping[str, float], bench: Any = None,
+                  prediction: str | None = None) -> tuple[dict[str, bytes], dict]:
     """``({file name: Markdown bytes}, the report's "casting" dict)`` of a design; ``bench``: a
     :class:`moldgen.procedure.Bench` (the built moulds' levels, nest and port) for the steps."""
-    md, data = casting_sheet(spec, volumes, name=spec.name, bench=bench)
+    md, data = casting_sheet(spec, volumes, name=spec.name, bench=bench, prediction=prediction)
     data["file"] = sheet_name(data["design"])
     return {data["file"]: md.encode()}, data

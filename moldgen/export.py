@@ -32,12 +32,12 @@ def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
 
 
 def threemf_bytes(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]],
-                  title: str = "") -> bytes:
+                  title: str = "", metadata=None) -> bytes:
     """One 3MF (unit: millimetre) with a named object per (name, vertices, faces, xy offset),
     each placed by one build item (core specification only: :mod:`moldgen.threemf`)."""
     from moldgen import threemf
 
-    return threemf.to_bytes(objects, title=title)
+    return threemf.to_bytes(objects, title=title, metadata=metadata)
 
 
 def read_3mf_names(data: bytes) -> dict[str, int]:

@@ -145,7 +145,7 @@ def _evaluate(base: DesignSpec, kind: str, model: str, theta, h_f, rin) -> np.nd
 
 
 def _check_base(base: DesignSpec) -> None:
-    if base.profile not in ("calibrated", "uniform"):
+    if base.profile not in ("auto", "calibrated", "uniform"):   # auto: the paper's DIC
         raise SpecError("--profile", base.profile, "calibrated or uniform for inverse design",
                         "the paper's fits and CSV tables do not depend on theta")
 

@@ -102,12 +102,12 @@ def object_names(key: str, n: int) -> list[str]:
 
 
 def checked_3mf(objects: Sequence[tuple[str, Any, Any, tuple[float, float]]], title: str,
-                who: str = "3MF") -> bytes:
+                who: str = "3MF", metadata=None) -> bytes:
     """3MF bytes of ``(name, vertices, faces, (dx, dy))`` objects, read back: every object must
     come back under its name with all its triangles (GeometryError naming it otherwise)."""
     from moldgen import export
 
-    data = export.threemf_bytes(objects, title=title)
+    data = export.threemf_bytes(objects, title=title, metadata=metadata)
     got = export.read_3mf_names(data)
     for name, _, faces, _ in objects:
         if got.get(name) != len(faces):

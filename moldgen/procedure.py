@@ -44,9 +44,10 @@ class Bench:
     layer_height_mm: float
     rib_top_rise_mm: float
     rib_top_layers: float
-    phi_deg: float
-    phi_per_step_deg: float      # change of phi for +HF_STEP_MM of h_f
-    phi_full_pour_deg: float     # phi if the bottom were poured to h_f and the film added
+    #: the as-built phi at 4 mL (None: a --no-verify build, the FE was not run)
+    phi_deg: float | None
+    phi_per_step_deg: float | None   # change of phi for +HF_STEP_MM of h_f
+    phi_full_pour_deg: float | None  # phi if the bottom were poured to h_f and the film added
     n_assistors: int
     assistor_squeeze_mm: float
     n_fins: int
@@ -78,11 +79,21 @@ class Bench:
         return (self._setup_steps() + self._casting_steps() + self._bonding_steps()
                 + self._finishing_steps())
 
+    def _tilt_effect(self, tilt: float) -> str:
+        b = self
+        if b.phi_deg is None:
+            return (" (a --no-verify build: run it with the as-built verdict for what that "
+                    "does to the rim angle).")
+        tilt_phi = b.phi_per_step_deg * (tilt / 2.0) / HF_STEP_MM
+        return (f", and the predicted rim angle of the moulds as built (at 4 mL) changes by "
+                f"{b.phi_per_step_deg:+.2f} deg per {HF_STEP_MM:g} mm of h_f (phi = "
+                f"{b.phi_deg:.2f} deg at h_f = {b.h_f:g} mm), so one side would dome about "
+                f"{abs(tilt_phi):.2f} deg more than the other.")
+
     def _setup_steps(self) -> list[str]:
         """Print the moulds and the pin, level them (with the h_f sensitivity), seat the pin."""
         b = self
         tilt = b.tilt_delta_mm
-        tilt_phi = b.phi_per_step_deg * (tilt / 2.0) / HF_STEP_MM
         pin = f"`{b.pin_file}`" if b.pin_file else "the port pin"
         out = [
             f"Print the top mould, the bottom mould and {pin} (standing on its head, 100 % "
@@ -94,10 +105,8 @@ class Bench:
             f"Level the moulds on a bench checked with a spirit level (to 0.1 deg or better). "
             f"The bottom layer is poured only {b.bottom_pour_mm:.2f} mm thick: a {TILT_DEG:g} deg "
             f"tilt across the {2 * b.R:g} mm mould makes it {tilt:.2f} mm thicker on one side "
-            f"than the other ({100 * tilt / b.bottom_pour_mm:.0f} % of the pour), and the "
-            f"predicted rim angle changes by {b.phi_per_step_deg:+.2f} deg per "
-            f"{HF_STEP_MM:g} mm of h_f (phi = {b.phi_deg:.2f} deg at h_f = {b.h_f:g} mm), so "
-            f"one side would dome about {abs(tilt_phi):.2f} deg more than the other.",
+            f"than the other ({100 * tilt / b.bottom_pour_mm:.0f} % of the pour)"
+            + self._tilt_effect(tilt),
             f"Seat the port pin: push it through the bore until its head sits on the wall; its "
             f"tip then presses {C.PIN_ENGAGE_MM:g} mm into the socket. Tape over the head so no "
             "silicone creeps along the bore.",
@@ -171,8 +180,10 @@ class Bench:
             f"into the nest{self._gauge_inner()}). The bottom layer is poured {b.film_mm:g} mm "
             f"thinner than h_f on "
             f"purpose: the bond film makes up the rest (poured to h_f and bonded, it would be "
-            f"{b.h_f + b.film_mm:g} mm and phi {b.phi_full_pour_deg:.2f} deg instead of "
-            f"{b.phi_deg:.2f} deg).",
+            f"{b.h_f + b.film_mm:g} mm"
+            + ("" if b.phi_deg is None else f" and phi {b.phi_full_pour_deg:.2f} deg instead of "
+                                            f"{b.phi_deg:.2f} deg at 4 mL")
+            + ").",
             f"Degas in the mould: both moulds rise above the fill level ({b.top_headroom_mm:g} "
             f"mm top, {b.bottom_nest_depth_mm:g} mm bottom). Put them in the vacuum chamber, "
             "pump down slowly and let air in whenever the foam nears the brim; repeat until no "
@@ -286,26 +297,52 @@ class Bench:
         return out
 
 
-def _phi(spec, **change) -> float:
-    from moldgen.model import predict
+#: The h_f step of the as-built sensitivity, mm: the section FE is remeshed for the changed
+#: layer, and at the verdict's 1.5 mm mesh a 0.1 mm step would be within the mesh's own noise
+#: on phi (~0.02 deg, docs/benchmarks.md ladder) of the change it measures (~0.03 deg per
+#: 0.1 mm: docs/simulate-validation.md, section 3, h_f 1 -> 3 mm); one 0.5 mm forward step,
+#: read per HF_STEP_MM (linear over 0.5 mm: ~13 % of the change is mesh noise).
+FE_HF_STEP_MM = 0.5
 
-    return float(predict(dataclasses.replace(spec, **change) if change else spec).phi_deg)
+
+def _phi(spec, material=None, **change) -> float:
+    """phi of the moulds as built at 4 mL (the headline's point)."""
+    from moldgen.simulate.verdict import reference_phi
+
+    return reference_phi(dataclasses.replace(spec, **change) if change else spec,
+                         material=material)
 
 
-def _hf_sensitivity(spec, phi: float) -> tuple[float, float]:
-    """(change of phi per HF_STEP_MM more h_f, phi if poured to the full h_f + film). A backward
-    step where h_f + step would leave h_f's allowed range (the sheet must not reject a valid
-    design for a value the user never gave); the full pour is then extrapolated linearly."""
+def _hf_step(spec) -> float:
+    """The signed h_f step of the sensitivity: forward, or backward at the top of h_f's range."""
     hi = next(f for f in dataclasses.fields(spec) if f.name == "h_f").metadata["range"].hi
-    if spec.h_f + C.BOND_FILM_MM <= hi:
-        return (_phi(spec, h_f=spec.h_f + HF_STEP_MM) - phi,
-                _phi(spec, h_f=spec.h_f + C.BOND_FILM_MM))
-    per_step = phi - _phi(spec, h_f=spec.h_f - HF_STEP_MM)
+    return FE_HF_STEP_MM if spec.h_f + FE_HF_STEP_MM <= hi else -FE_HF_STEP_MM
+
+
+def stepped_phi(spec, material=None) -> float:
+    """The as-built phi at 4 mL with h_f moved by :func:`_hf_step` (the build runs it in its
+    verdict thread, beside the CSG)."""
+    return _phi(spec, material, h_f=spec.h_f + _hf_step(spec))
+
+
+def _hf_sensitivity(spec, phi: float, material=None, stepped: float | None = None
+                    ) -> tuple[float, float]:
+    """(change of the as-built phi at 4 mL per HF_STEP_MM more h_f, phi if poured to the full
+    h_f + film), from one FE step of FE_HF_STEP_MM (backward where h_f + step would leave h_f's
+    allowed range: the sheet must not reject a valid design for a value the user never gave);
+    the full pour is extrapolated linearly."""
+    step = _hf_step(spec)
+    if stepped is None:
+        stepped = stepped_phi(spec, material)
+    per_step = (stepped - phi) * HF_STEP_MM / step
     return per_step, phi + per_step * C.BOND_FILM_MM / HF_STEP_MM
 
 
-def bench_for(spec, lay, prediction, parts) -> Bench:
-    """The numbers of the bench procedure for a build (``parts``: moldgen.result.PartResult)."""
+def bench_for(spec, lay, prediction, parts, material=None, stepped_phi: float | None = None
+              ) -> Bench:
+    """The numbers of the bench procedure for a build (``parts``: moldgen.result.PartResult;
+    ``prediction``: moldgen.prediction.DesignPrediction -- without its as-built headline, a
+    --no-verify build, the sheet names no rim angle)."""
     from moldgen.geometry import volumes
     from moldgen.geometry.assistor_profile import ASSISTOR_SQUEEZE_MM
 
@@ -316,9 +353,10 @@ def bench_for(spec, lay, prediction, parts) -> Bench:
         if key in by and by[key].cast_mm3 is not None:
             vol[key] = by[key].cast_mm3
     pin = by.get("pin")
-    phi = float(prediction.phi_deg)
+    phi = prediction.phi_deg
     lh, layers = lay.layer_height()
-    per_step, full_pour = _hf_sensitivity(spec, phi)
+    per_step, full_pour = ((None, None) if phi is None
+                           else _hf_sensitivity(spec, phi, material, stepped_phi))
     plan = volumes.sheet_plan(spec)
     sheet, film_g, gauge, film_min = None, 0.0, 0.0, 0.0
     if plan is not None:

@@ -290,8 +290,27 @@ def profile_for(name: str, *, theta: float, strain: float, rin: float) -> Profil
                        "paper-s1, paper-s3 or a path to a .csv file")
 
 
-def profile_for_spec(spec) -> Profile:  # spec: moldgen.spec.DesignSpec
-    if spec.profile == "simulated":  # the section FE (heavy: imported only here)
+def resolved_profile_name(spec) -> str:
+    """``spec.profile`` with ``auto`` resolved: the section FE's simulated top-surface strain at
+    4 mL where the strain-limiting layer carries a sheet (the paper's DIC strain was measured on
+    unreinforced actuators, and bends the far stiffer reinforced laminate 15x too far:
+    docs/simulate-validation.md, sections 1 and 4), the paper's DIC calibration without one."""
+    if spec.profile != "auto":
+        return spec.profile
+    return "calibrated" if spec.strain_limiter == "none" else "simulated"
+
+
+def profile_for_spec(spec, *, sim=None, step=None) -> Profile:
+    """The plate model's misfit profile of ``spec`` (``sim``/``step``: a section simulation and
+    its 4 mL step to read a simulated profile from, instead of running one).
+
+    ``auto`` is the simulated profile only where ``sim`` is given (moldgen.prediction passes
+    the as-built run's own): the plate models run no FE of their own for it, and without one
+    ``auto`` is the paper's DIC calibration -- the plate model as the paper wrote it."""
+    name = resolved_profile_name(spec)
+    if spec.profile == "auto" and sim is None:
+        name = "calibrated"
+    if name == "simulated":  # the section FE (heavy: imported only here)
         from moldgen.simulate.profile import simulated_profile
-        return simulated_profile(spec)
-    return profile_for(spec.profile, theta=spec.theta, strain=spec.strain, rin=spec.rin)
+        return simulated_profile(spec, sim=sim, step=step)
+    return profile_for(name, theta=spec.theta, strain=spec.strain, rin=spec.rin)

@@ -126,7 +126,7 @@ class BuildResult:
     spec: Any                               # moldgen.spec.DesignSpec
     options: BuildOptions
     layout: Any = None                      # moldgen.geometry.layout.ChannelLayout
-    prediction: Any = None                  # moldgen.model.Prediction
+    prediction: Any = None                  # moldgen.prediction.DesignPrediction
     parts: tuple[PartResult, ...] = ()
     files: Mapping[str, bytes] = field(default_factory=dict)
     manifest: Mapping[str, str] = field(default_factory=dict)
@@ -165,7 +165,8 @@ class BuildResult:
             "spec_digest": spec.digest(moldgen.__version__),
             "tolerance_mm": spec.tolerance,
             "spec": spec.to_dict(),
-            "prediction": self.prediction.to_dict() if self.prediction is not None else None,
+            "prediction": (self.prediction.to_dict(with_as_built=False)
+                           if self.prediction is not None else None),
             "channel": self.layout.to_dict(),
             "construction": self.construction.to_dict() if self.construction else None,
             "as_built": (self.as_built.to_dict() if self.as_built is not None else

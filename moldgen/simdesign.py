@@ -554,6 +554,15 @@ def _unreachable(base, spec, target, load, free, stages, h, extra="") -> Unreach
                      f"h_f = {spec.h_f:g}, h_c = {spec.h_c:g} mm"
                      + (f", sheet {current_value(spec, 'sheet'):g} N/mm"
                         if spec.strain_limiter != "none" else ""))
+    limits = [(e.x, e.limit) for st in stages for _, e in st.points
+              if e.phi_deg is None and e.limit]
+    if load.kind == "pressure" and limits:
+        x, why = limits[0]
+        parts.append(f"; the moulds as built do not reach {load.label} ({why.split(':')[0]} at "
+                     f"{PARAMETERS[stages[0].name][0] if stages else 'theta'} = {x:g}: "
+                     f"{why.split(':', 1)[-1].strip()[:120]}): a thicker roof (lower --hc or "
+                     "higher --hs), a calibrated stiffer batch (moldgen calibrate coupon, then "
+                     "--material) or a lower --at-pressure / --working-pressure would get there")
     missing = [n for n in PARAMETERS if n not in free and n != "theta"]
     if missing:
         parts.append(f"; or free more parameters (--free {','.join(missing)})")

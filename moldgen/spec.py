@@ -36,7 +36,10 @@ CHORD_TOL_RANGE_MM = (0.001, 1.0)
 #: by only 0.16 mm.
 DRAFT_DEG = 1.0
 
-PROFILE_NAMES = ("calibrated", "uniform", "paper-s1", "paper-s3", "simulated")
+PROFILE_NAMES = ("auto", "calibrated", "uniform", "paper-s1", "paper-s3", "simulated")
+#: The paper's actuation pressure (Tang & Yin, section 2.3: the actuators are driven at 30-40 kPa;
+#: Fig 3f and 6d at 30 kPa, Fig 4f at 40 kPa), kPa: the default working pressure.
+DEFAULT_WORKING_PRESSURE_KPA = 30.0
 #: The linear plate models, closed form, always computed; the on-request tiers after them.
 LINEAR_MODEL_NAMES = ("composite", "thin")
 EXTRA_MODEL_NAMES = ("large", "fe")
@@ -93,7 +96,9 @@ class DesignSpec:
     tilt, degrees (<0 taller toward the rim, >0 taller toward the centre).  E_f, E_s: moduli of
     the strain-limiting and the channelled layer, kPa.  nu: Poisson's ratio (both layers).
     strain: peak actuation misfit strain of the calibrated profile (0.2 ~ the paper's 4 mL).
-    profile: calibrated | uniform | paper-s1 | paper-s3 | path to a CSV (r_over_R,strain).
+    profile: the plate model's misfit: auto (simulated with a sheet, calibrated without) |
+    calibrated | uniform | paper-s1 | paper-s3 | simulated | path to a CSV (r_over_R,strain).
+    working_pressure: the design's working pressure, kPa (the as-built working point).
     model: which model ``phi_deg`` reports: composite (default), thin (the paper's), large
     (large rotation, computed only when asked for) or fe (axisymmetric FE, likewise).
     """
@@ -118,8 +123,10 @@ class DesignSpec:
                      "--nu", "model")
     strain: float = _num(0.2, Range(0.0, 1.0, lo_open=True),
                          "peak actuation strain of the calibrated profile", "--strain", "model")
-    profile: str = _text("calibrated", "strain profile: " + ", ".join(PROFILE_NAMES)
-                         + " or FILE.csv (r_over_R,strain)", "--profile", "model")
+    profile: str = _text("auto", "misfit profile of the plate model: " + ", ".join(PROFILE_NAMES)
+                         + " or FILE.csv (r_over_R,strain); auto = simulated (the section FE's "
+                         "top-surface strain at 4 mL) with a sheet, calibrated (the paper's DIC) "
+                         "without", "--profile", "model")
     model: str = _text("composite", "model reported as phi_deg (large, fe: computed only when "
                        "named)", "--model", "model",
                        choices=MODEL_NAMES)
@@ -134,6 +141,12 @@ class DesignSpec:
     sheet_thickness: float = _num(0.0, Range(0.0, 10.0, unit="mm"),
                                   "thickness of the sheet, mm (0 = the table's value)",
                                   "--sheet-thickness", "model", default_doc="the table's value")
+
+    working_pressure: float = _num(DEFAULT_WORKING_PRESSURE_KPA,
+                                   Range(0.0, 500.0, lo_open=True, unit="kPa"),
+                                   "working pressure, kPa: the as-built prediction's working "
+                                   "point and design's default condition", "--working-pressure",
+                                   "model")
 
     # --- fabrication (mm unless noted) ---
     channel_width: float = _num(3.0, Range(C.MIN_CHANNEL_MM, 30.0, unit="mm"),

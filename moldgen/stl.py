@@ -41,6 +41,20 @@ def to_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
     return HEADER.ljust(80, b" ") + np.uint32(len(f)).tobytes() + rec.tobytes()
 
 
+def header(text: str) -> bytes:
+    """An 80-byte binary STL header of ASCII ``text`` (cut to 80; never starting with
+    "solid", which readers take for an ASCII STL)."""
+    raw = text.encode("ascii", "replace")[:80]
+    if raw.lower().startswith(b"solid"):
+        raw = (b"_" + raw)[:80]
+    return raw.ljust(80, b" ")
+
+
+def with_header(data: bytes, text: str) -> bytes:
+    """``data`` (a binary STL) with its header replaced by :func:`header` of ``text``."""
+    return header(text) + data[80:]
+
+
 def declared_triangles(data: bytes) -> int | None:
     """The triangle count in a binary STL header (None when shorter than the header)."""
     if len(data) < HEADER_BYTES:

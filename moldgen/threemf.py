@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import io
 import zipfile
-from typing import Iterable
+from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -61,13 +61,24 @@ def _mesh_xml(vertices: np.ndarray, faces: np.ndarray) -> str:
             + "</triangles></mesh>")
 
 
+#: The namespace of moldgen's own 3MF metadata (the core specification, section 2.1.1: a
+#: metadata name outside the well-known set is qualified by a namespace declared on <model>).
+MOLDGEN_NS = "https://moldgen.invalid/3mf/prediction/2026"
+MOLDGEN_PREFIX = "moldgen"
+
+
 def model_xml(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]],
-              title: str = "") -> bytes:
-    """The model part: one object per (name, vertices, faces, (dx, dy)), each placed once."""
+              title: str = "", metadata: Mapping[str, str] | None = None) -> bytes:
+    """The model part: one object per (name, vertices, faces, (dx, dy)), each placed once;
+    ``metadata``: name -> value, written as ``moldgen:name`` (namespaced)."""
+    ns = f' xmlns:{MOLDGEN_PREFIX}="{MOLDGEN_NS}"' if metadata else ""
     parts = ['<?xml version="1.0" encoding="UTF-8"?>\n'
-             f'<model unit="millimeter" xml:lang="en-US" xmlns="{CORE_NS}">\n']
+             f'<model unit="millimeter" xml:lang="en-US" xmlns="{CORE_NS}"{ns}>\n']
     if title:
         parts.append(f'<metadata name="Title">{_attr(title)}</metadata>\n')
+    for key, value in (metadata or {}).items():
+        parts.append(f'<metadata name="{MOLDGEN_PREFIX}:{_attr(key)}">{_attr(value)}'
+                     '</metadata>\n')
     parts.append("<resources>\n")
     items, meshes = [], {}  # meshes: the XML of arrays already written (copies of one part)
     for i, (name, v, f, (dx, dy)) in enumerate(objects, start=1):
@@ -83,13 +94,13 @@ def model_xml(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, 
 
 
 def to_bytes(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]],
-             title: str = "") -> bytes:
+             title: str = "", metadata: Mapping[str, str] | None = None) -> bytes:
     """A 3MF package of the objects (see :func:`model_xml`)."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w") as z:
         for name, data in (("[Content_Types].xml", CONTENT_TYPES.encode()),
                            ("_rels/.rels", RELS.encode()),
-                           (MODEL_PART, model_xml(objects, title))):
+                           (MODEL_PART, model_xml(objects, title, metadata))):
             info = zipfile.ZipInfo(name, date_time=_FIXED_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
             z.writestr(info, data, compresslevel=DEFLATE_LEVEL)

@@ -14,7 +14,8 @@ from moldgen.spec import DesignSpec
 
 @pytest.fixture(scope="module")
 def built():
-    return build_design(DesignSpec(theta=-1.5, rin=0.5, name="bench"), formats="stl", verify=False)
+    # with the as-built verdict: the sheet's rim angle and its h_f sensitivity are the FE's
+    return build_design(DesignSpec(theta=-1.5, rin=0.5, name="bench"), formats="stl")
 
 
 def test_sheet_is_a_bench_procedure(built):
@@ -60,8 +61,12 @@ def test_no_sheet_keeps_the_bond_step():
 
 def test_bond_film_is_poured_off_the_bottom_layer(built):
     """Pour thinner: layer + film = h_f, so the prediction is that of the as-built stack. The
-    sheet quotes what pouring the full h_f would have done, from the model at h_f + film."""
+    sheet quotes what pouring the full h_f would have done, from the as-built FE at h_f +
+    FE_HF_STEP_MM read linearly."""
     from moldgen.model import predict
+    from moldgen.procedure import FE_HF_STEP_MM, HF_STEP_MM
+    from moldgen.simulate.run import simulate
+    from moldgen.simulate.verdict import VERDICT_MESH_MM
 
     spec = built.spec
     bot = built.part("bottom").cavity
@@ -69,8 +74,14 @@ def test_bond_film_is_poured_off_the_bottom_layer(built):
     assert bot["seat_z_mm"] - bot["floor_z_mm"] == pytest.approx(spec.h_f)
     bench = built.casting["bench"]
     assert bench["phi_deg"] == pytest.approx(built.prediction.phi_deg)
-    full = predict(dataclasses.replace(spec, h_f=spec.h_f + C.BOND_FILM_MM)).phi_deg
-    assert bench["phi_full_pour_deg"] == pytest.approx(full)
+    assert bench["phi_deg"] == built.as_built.point("4 mL").phi_deg
+    # an independent run at h_f + step (plain volume control to 4 mL on the verdict's mesh)
+    stepped = simulate(dataclasses.replace(spec, h_f=spec.h_f + FE_HF_STEP_MM), volumes=[4.0],
+                       h=VERDICT_MESH_MM).steps[-1].phi_deg
+    per_step = (stepped - bench["phi_deg"]) * HF_STEP_MM / FE_HF_STEP_MM
+    assert bench["phi_per_step_deg"] == pytest.approx(per_step, rel=1e-3, abs=1e-4)
+    assert bench["phi_full_pour_deg"] == pytest.approx(
+        bench["phi_deg"] + per_step * C.BOND_FILM_MM / HF_STEP_MM, rel=1e-3, abs=1e-4)
     # without a sheet the film matters, it is not "thin enough" (with the default paper sheet
     # the sheet's stiffness dominates the floor and the 0.3 mm changes phi by ~0.04 deg)
     bare = dataclasses.replace(spec, strain_limiter="none")
@@ -123,14 +134,26 @@ def test_slice_uses_the_recommended_layer_height(monkeypatch):
 def test_hf_sensitivity_at_the_top_of_the_hf_range():
     """A valid h_f within the film of its upper limit: the sheet's sensitivity steps backward
     instead of rejecting the design for an h_f the user never gave (stress-run finding)."""
+    from moldgen import procedure
     from moldgen.geometry.layout import layout_from_spec
-    from moldgen.model import predict
-    from moldgen.procedure import HF_STEP_MM, _hf_sensitivity
+    from moldgen.procedure import FE_HF_STEP_MM, HF_STEP_MM, _hf_sensitivity
 
     spec = DesignSpec(h_f=99.95, h_s=9.0, R=38.0)
     layout_from_spec(spec)  # a valid design
-    phi = predict(spec).phi_deg
-    per_step, full = _hf_sensitivity(spec, phi)
-    back = predict(dataclasses.replace(spec, h_f=spec.h_f - HF_STEP_MM)).phi_deg
-    assert per_step == pytest.approx(phi - back, rel=1e-12)
+    seen = []
+
+    def phi_of(s, material=None, **change):   # a known linear phi(h_f) in place of the FE
+        h_f = change.get("h_f", s.h_f)
+        seen.append(h_f)
+        return 2.0 - 0.3 * h_f
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(procedure, "_phi", phi_of)
+    try:
+        phi = phi_of(spec)
+        per_step, full = _hf_sensitivity(spec, phi)
+    finally:
+        mp.undo()
+    assert seen[-1] == pytest.approx(spec.h_f - FE_HF_STEP_MM)   # stepped backward
+    assert per_step == pytest.approx(-0.3 * HF_STEP_MM, rel=1e-12)
     assert full == pytest.approx(phi + per_step * C.BOND_FILM_MM / HF_STEP_MM, rel=1e-12)

@@ -60,10 +60,15 @@ def test_optional_prediction_columns_shown_when_present():
 def test_summarise_copies_optional_prediction_values():
     from moldgen.spec import DesignSpec
 
-    report = {"prediction": {"phi_deg_thin": 10.0, "phi_deg_composite": 9.0,
-                             "phi_deg_large": 8.5, "gripper_aperture_mm": float("nan")}}
+    tiers = {"thin": {"valid": False, "reasons": ["thin-film limit"]},
+             "composite": {"valid": True, "reasons": []},
+             "large": {"valid": True, "reasons": []}}
+    report = {"prediction": {"phi_deg": 3.0, "plate": {
+        "phi_deg_thin": 10.0, "phi_deg_composite": 9.0, "phi_deg_large": 8.5,
+        "gripper_aperture_mm": float("nan"), "tiers": tiers}}}
     row = rows.summarise(report, DesignSpec())
-    assert row["phi_deg_large"] == 8.5
+    assert row["phi_deg_large"] == 8.5 and row["phi_composite_deg"] == 9.0
+    assert row["phi_thin_deg"] is None  # an invalid tier: no number in the index
     assert row["gripper_aperture_mm"] is None  # not finite: no value
     assert "phi_deg_fe" not in row  # absent: no column
 

@@ -102,14 +102,14 @@ def test_parse_free():
 
 def test_cli_design_json_and_errors():
     runner = CliRunner()
-    r = runner.invoke(main, ["design", "--strain-limiter", "none", "--target-angle", "13.5", "--rin", "0", "--json"])
+    r = runner.invoke(main, ["design", "--by", "plate", "--strain-limiter", "none", "--target-angle", "13.5", "--rin", "0", "--json"])
     assert r.exit_code == 0, r.output
     data = json.loads(r.stdout)
     assert abs(data["achieved"] - 13.5) < 0.1
-    r = runner.invoke(main, ["design", "--strain-limiter", "none", "--target-angle", "85"])
+    r = runner.invoke(main, ["design", "--by", "plate", "--strain-limiter", "none", "--target-angle", "85"])
     assert r.exit_code != 0
     assert "not reachable" in r.output and "Traceback" not in r.output
-    r = runner.invoke(main, ["design"])
+    r = runner.invoke(main, ["design", "--by", "plate"])
     assert r.exit_code != 0 and "--target-angle" in r.output
 
 
@@ -118,7 +118,7 @@ def test_design_build_equals_plain_build(tmp_path):
     byte-identical STLs (3MF carries a random UUID, so it is compared by its object list)."""
     runner = CliRunner()
     a, b = tmp_path / "design", tmp_path / "plain"
-    r = runner.invoke(main, ["design", "--strain-limiter", "none", "--target-angle", "13.5",
+    r = runner.invoke(main, ["design", "--by", "plate", "--strain-limiter", "none", "--target-angle", "13.5",
                              "--rin", "0", "--build", "--no-verify", "--out", str(a),
                              "--tolerance", "0.2"])
     assert r.exit_code == 0, r.output
@@ -129,6 +129,8 @@ def test_design_build_equals_plain_build(tmp_path):
     assert r.exit_code == 0, r.output
     plain = json.loads((b / "report.json").read_text())
     assert found["spec"] == plain["spec"]
-    assert abs(found["prediction"]["phi_deg"] - 13.5) < 0.1
+    # --no-verify: no as-built headline; the plate block is the paper's model it was found by
+    assert found["prediction"]["phi_deg"] is None
+    assert abs(found["prediction"]["plate"]["phi_deg"] - 13.5) < 0.1
     for key, part in plain["parts"].items():
         assert found["parts"][key]["sha256"] == part["sha256"], key

@@ -142,8 +142,13 @@ def test_bifurcation_warning_near_threshold():
     s = DesignSpec(R=60.0, h_s=3.0, h_c=1.0, h_f=1.0, profile="uniform", strain=0.3)
     p = predict(s)
     assert p.bifurcation_ratio > 1.0
-    assert any("bifurcation" in w for w in p.warnings)
-    assert not any("bifurcation" in w for w in predict(DesignSpec()).warnings)
+    # past the threshold the axisymmetric tiers are invalid (their numbers are not shown), and
+    # the reason names the bifurcation; below 0.8 x it there is neither reason nor warning
+    assert not p.valid("composite")
+    assert any("bifurcation" in w for w in p.invalid["composite"])
+    q = predict(DesignSpec(strain_limiter="none"))
+    assert q.bifurcation_ratio < 0.8
+    assert not any("bifurcation" in w for w in (*q.warnings, *q.invalid.get("composite", ())))
 
 
 def _cli(*args):
@@ -155,21 +160,21 @@ def _cli(*args):
 def test_cli_adhesion_and_gripper_outputs():
     r = _cli("predict", "--template", "adhesion", "--json")
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)["plate"]
     assert d["adhesion_force_n"] > 0 and d["cavity_pressure_kpa"] > 0
     assert "gripper_aperture_mm" not in d and "phi_deg_large" not in d
     r = _cli("predict", "--template", "gripper", "--json")
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)["plate"]
     assert 0 < d["gripper_aperture_mm"] < d["gripper_aperture_open_mm"]
     assert "adhesion_force_n" not in d
 
 
 def test_cli_model_large_keeps_keys_and_adds_large():
-    base = json.loads(_cli("predict", "--template", "swimmer", "--json").stdout)
+    base = json.loads(_cli("predict", "--template", "swimmer", "--json").stdout)["plate"]
     r = _cli("predict", "--template", "swimmer", "--model", "large", "--json")
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
-    assert set(base) - {"warnings"} <= set(d)
+    d = json.loads(r.stdout)["plate"]
+    assert set(base) - {"warnings", "tiers"} <= set(d)
     assert d["phi_deg"] == d["phi_deg_large"] < d["phi_deg_composite"]
     assert "protractor" in d["validity"]
 
@@ -196,7 +201,7 @@ def test_fe_tier_contract_wiring(monkeypatch):
     monkeypatch.setitem(sys.modules, "moldgen.model.fe", types.SimpleNamespace(solve_fe=solve_fe))
     r = _cli("predict", "--template", "swimmer", "--model", "fe", "--json")
     assert r.exit_code == 0, r.output
-    d = json.loads(r.stdout)
+    d = json.loads(r.stdout)["plate"]
     assert d["phi_deg"] == d["phi_deg_fe"] == 11.0
     assert d["cavity_volume_ml_fe"] == 9.0 and d["fe"]["dofs"] == 123
     assert "phi_deg_large" not in d and len(calls) == 1
@@ -206,21 +211,25 @@ def test_fe_tier_contract_wiring(monkeypatch):
 def test_build_report_prediction_carries_the_requested_tier():
     from moldgen.build import _prediction
 
-    pred = _prediction(DesignSpec(rin=0.5, n_assistors=3, model="large")).to_dict()
+    pred = _prediction(DesignSpec(rin=0.5, n_assistors=3, model="large"), None).to_dict()["plate"]
     assert pred["phi_deg"] == pred["phi_deg_large"]
     assert pred["gripper_tier"] == "large" and pred["gripper_aperture_mm"] > 0
-    assert "phi_deg_large" not in _prediction(DesignSpec()).to_dict()
+    assert "phi_deg_large" not in _prediction(DesignSpec(), None).to_dict()["plate"]
 
 
 def test_tier_advice():
-    # composite reported on a paper design: the map's indicator is exceeded -> advice
-    assert any("--model large" in w for w in predict(DesignSpec()).warnings)
-    # with the large tier computed, the advice is the measured difference
+    # composite reported on a paper design: the map's indicator is exceeded -> the composite
+    # tier is outside its 5 % band (invalid, with the advice as its reason)
+    def why(p):
+        return p.invalid.get("composite", ())
+
+    assert any("--model large" in w for w in why(predict(DesignSpec())))
+    # with the large tier computed, the reason is the measured difference
     p = predict(DesignSpec(R=28.0, h_f=3.0, theta=3.0), tiers=("large",))
-    assert any("differs from the large-rotation model" in w for w in p.warnings)
+    assert any("differs from the large-rotation model" in w for w in why(p))
     # small strain: no advice; large reported: no advice
-    assert not any("--model large" in w for w in predict(DesignSpec(strain=0.01)).warnings)
-    assert not any("--model large" in w for w in predict(DesignSpec(model="large")).warnings)
+    assert not any("--model large" in w for w in why(predict(DesignSpec(strain=0.01))))
+    assert not any("--model large" in w for w in why(predict(DesignSpec(model="large"))))
 
 
 @pytest.mark.parametrize("nu", [0.3, 0.49])

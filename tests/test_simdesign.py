@@ -93,11 +93,11 @@ def test_parse_free():
 
 
 @pytest.mark.parametrize("args, needle", [
-    (["--target-angle", "-2", "--by", "simulate"], "--at-volume/--at-pressure"),
+    (["--target-angle", "-2", "--by", "plate", "--at-pressure", "12"], "only with --by simulate"),
     (["--target-angle", "-2", "--by", "simulate", "--at-volume", "1", "--at-pressure", "1"],
      "--at-volume/--at-pressure"),
     (["--target-volume", "2", "--by", "simulate", "--at-volume", "1"], "--target-angle"),
-    (["--target-angle", "2", "--at-volume", "1"], "only with --by simulate"),
+    (["--target-angle", "2", "--by", "plate", "--at-volume", "1"], "only with --by simulate"),
     (["--target-angle", "-2", "--by", "simulate", "--at-volume", "-1"], "--at-volume"),
     (["--target-angle", "-2", "--by", "simulate", "--at-volume", "1", "--mesh-size", "0"],
      "--mesh-size"),
@@ -132,3 +132,27 @@ def test_swimmer_acceptance(fresh_cache):
     res = find_design_by_simulation(sw, target=target, at_volume=4.0, envelope=False)
     assert abs(_phi(res.spec, h=0.75, volumes=[4.0]) - target) <= 0.5
     assert abs(res.achieved - target) <= FINE_TOL_DEG
+
+
+@pytest.mark.slow
+def test_design_default_is_as_built_at_a_pressure(fresh_cache):
+    """Issue 23: the target is the swimmer's as-built phi at theta = +1.5 deg and 12 kPa (an
+    independent pressure-controlled run at the default mesh); ``design --template swimmer
+    --target-angle T --at-pressure 12 --json`` returns a spec whose own pressure run to 12 kPa
+    gives T within 0.5 deg."""
+    from moldgen.simulate.run import simulate
+
+    sw = load_template("swimmer")
+    target = simulate(dataclasses.replace(sw, theta=1.5, name=""), pressures=[12.0]
+                      ).steps[-1].phi_deg
+    res = CliRunner().invoke(main, ["design", "--template", "swimmer", "--target-angle",
+                                    repr(target), "--at-pressure", "12", "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    from moldgen.spec import spec_from_mapping
+
+    spec = spec_from_mapping({k: v for k, v in d["spec"].items()
+                              if k not in ("R_in", "assistor_count")})
+    got = simulate(spec, pressures=[12.0]).steps[-1]
+    assert got.pressure_kpa == pytest.approx(12.0)
+    assert abs(got.phi_deg - target) <= 0.5

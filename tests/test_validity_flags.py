@@ -24,11 +24,13 @@ def test_paper_swimmer_is_inside_the_linear_range():
     assert not height and not slope
 
 
-def test_large_thin_plate_is_flagged_for_height_and_rotation():
+def test_large_thin_plate_is_flagged_invalid_not_shown():
     p, height, slope = _flags(DesignSpec(R=80, h_s=6, h_c=3))
     assert p.dome_height_mm > DOME_HEIGHT_WARN_FRACTION * (6 + 1)
     assert math.radians(p.phi_deg) > SMALL_SLOPE_WARN_RAD
-    assert height and slope
+    # far outside the composite tier's 5 % band: flagged as invalid (no number shown), which
+    # outranks the indicative-range warnings
+    assert not p.valid("composite") and not height and not slope
 
 
 def test_flag_threshold_follows_the_reported_model():

@@ -28,13 +28,19 @@ TEMPLATE = "index.html.j2"
 #: (column header, row key, format) of the result columns of the page; the optional ones are
 #: shown when some row has them.
 PAGE_COLUMNS = (
-    ("φ thin °", "phi_thin_deg", "{:.2f}"),
-    ("φ composite °", "phi_composite_deg", "{:.2f}"),
-    ("dome height mm", "dome_height_mm", "{:.2f}"),
-    ("cavity mL", "cavity_volume_ml", "{:.2f}"),
+    ("φ at 4 mL °", "as_built_phi_4ml_deg", "{:.2f}"),
+    ("φ working °", "as_built_phi_working_deg", "{:.2f}"),
+    ("working kPa", "as_built_working_kpa", "{:.3g}"),
+    ("working point", "as_built_limited_by", "{}"),
+    ("convex face", "as_built_convex_face", "{}"),
+    ("dome height at 4 mL mm", "dome_height_mm", "{:.2f}"),
+    ("cavity at 4 mL mL", "cavity_volume_ml", "{:.2f}"),
     ("channel mL", "channel_volume_ml", "{:.2f}"),
     ("silicone g", "silicone_mass_g", "{:.1f}"),
     ("triangles", "triangles", "{:d}"),
+    ("plate φ composite °", "phi_composite_deg", "{:.2f}"),
+    ("plate φ thin film °", "phi_thin_deg", "{:.2f}"),
+    ("envelope to kPa", "as_built_max_pressure_kpa", "{:.3g}"),
     ("φ large deflection °", "phi_deg_large", "{:.2f}"),
     ("φ FE °", "phi_deg_fe", "{:.2f}"),
     ("adhesion force N", "adhesion_force_n", "{:.3g}"),
@@ -192,8 +198,8 @@ def _varying(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[Any]
 
 def summary_plots(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[Any]]
                   ) -> list[str]:
-    """φ vs θ (thin dashed, composite solid) and cavity volume vs θ, one line per setting of
-    the other grid fields (per R_in, and per R when R varies too)."""
+    """φ as built vs θ (at 4 mL solid, at the working point dashed) and the cavity at 4 mL vs
+    θ, one line per setting of the other grid fields (per R_in, and per R when R varies too)."""
     from moldgen.preview import line_plot_svg
 
     varying = _varying(rows, grid)
@@ -203,15 +209,18 @@ def summary_plots(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence
     phi: dict[str, list] = {}
     dashed = []
     for label, rs in groups.items():
-        phi[f"{label} (composite)"] = [(r["spec"][xkey], r.get("phi_composite_deg")) for r in rs]
-        phi[f"{label} (thin)"] = [(r["spec"][xkey], r.get("phi_thin_deg")) for r in rs]
-        dashed.append(f"{label} (thin)")
+        phi[f"{label} (4 mL)"] = [(r["spec"][xkey], r.get("as_built_phi_4ml_deg")) for r in rs]
+        phi[f"{label} (working)"] = [(r["spec"][xkey], r.get("as_built_phi_working_deg"))
+                                     for r in rs]
+        dashed.append(f"{label} (working)")
     vol = {label: [(r["spec"][xkey], r.get("cavity_volume_ml")) for r in rs]
            for label, rs in groups.items()}
     return [
-        line_plot_svg(phi, xl, "doming angle φ, degrees",
-                      f"φ vs {xl.split(',')[0]} (solid: composite, dashed: thin)", dashed=dashed),
-        line_plot_svg(vol, xl, "cavity volume, mL", f"cavity volume vs {xl.split(',')[0]}"),
+        line_plot_svg(phi, xl, "doming angle φ as built, degrees",
+                      f"φ vs {xl.split(',')[0]} (solid: at 4 mL, dashed: working point)",
+                      dashed=dashed),
+        line_plot_svg(vol, xl, "cavity volume at 4 mL, mL",
+                      f"cavity volume vs {xl.split(',')[0]}"),
     ]
 
 

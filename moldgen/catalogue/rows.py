@@ -15,10 +15,14 @@ from moldgen.spec import DesignSpec
 
 from moldgen.catalogue.store import STATUS_FAILED
 
-#: Index columns after the spec (one row per design). ``files`` is ';'-joined in the CSV.
+#: Index columns after the spec (one row per design). ``files`` is ';'-joined in the CSV. First
+#: the prediction (the moulds as built, report ``prediction``): phi at 4 mL and at the working
+#: point (the working pressure, or the envelope's end: ``as_built_limited_by``), the dome height
+#: and cavity at 4 mL; the plate model's tiers last, empty where a tier is outside its validity.
 RESULT_COLUMNS = (
-    "phi_thin_deg", "phi_composite_deg", "dome_height_mm", "cavity_volume_ml",
-    "channel_volume_ml", "silicone_mass_g", "triangles",
+    "as_built_phi_4ml_deg", "as_built_phi_working_deg", "as_built_working_kpa",
+    "as_built_limited_by", "as_built_convex_face", "dome_height_mm", "cavity_volume_ml",
+    "channel_volume_ml", "silicone_mass_g", "triangles", "phi_composite_deg", "phi_thin_deg",
 )
 #: Prediction values some designs carry (large-deflection and FE routes, adhesion and gripper
 #: designs): copied into the row under the same name when the build's prediction has them, and
@@ -30,18 +34,18 @@ OPTIONAL_COLUMNS = (
 #: Columns of a design simulated with ``--simulate`` (:func:`simulate_columns`), shown in the
 #: index when any row has them.
 SIMULATE_COLUMNS = ("phi_deg_simulated", "simulated_pressure_kpa", "simulate_stopped")
-#: The build's as-built verdict (report ``as_built``, the section FE of the moulds as built):
-#: which face domes convex, phi at 4 mL and at the working point, the envelope's end. Shown
-#: when any row was verified.
-AS_BUILT_COLUMNS = ("as_built_convex_face", "as_built_phi_4ml_deg", "as_built_phi_working_deg",
-                    "as_built_working_kpa", "as_built_max_pressure_kpa", "as_built_limited_by")
+#: The rest of the build's as-built verdict (report ``as_built``). Shown when any row was
+#: verified.
+AS_BUILT_COLUMNS = ("as_built_max_pressure_kpa",)
 
 
 def as_built_columns(report: Mapping[str, Any]) -> dict[str, Any]:
-    """The index columns of a report's as-built verdict ({} if it was not verified)."""
+    """The as-built columns of a report (all None if it was not verified)."""
     ab = report.get("as_built") or {}
     if not ab.get("points"):
-        return {}
+        return {k: None for k in ("as_built_convex_face", "as_built_phi_4ml_deg",
+                                  "as_built_phi_working_deg", "as_built_working_kpa",
+                                  "as_built_max_pressure_kpa", "as_built_limited_by")}
     pts = {p["label"]: p for p in ab["points"]}
     env = ab.get("envelope") or {}
     return {"as_built_convex_face": ab.get("convex_face"),
@@ -50,6 +54,14 @@ def as_built_columns(report: Mapping[str, Any]) -> dict[str, Any]:
             "as_built_working_kpa": _num((pts.get("working") or {}).get("pressure_kpa")),
             "as_built_max_pressure_kpa": _num(env.get("max_pressure_kpa")),
             "as_built_limited_by": env.get("limited_by")}
+
+
+def _plate_value(plate: Mapping[str, Any], key: str, tier: str) -> float | None:
+    """A plate tier's value, None where the tier is outside its validity."""
+    v = (plate.get("tiers") or {}).get(tier)
+    if v is not None and not v.get("valid", True):
+        return None
+    return _num(plate.get(key))
 
 
 def simulate_columns(sim) -> dict[str, Any]:
@@ -72,26 +84,23 @@ def _num(x: Any) -> float | None:
 def summarise(report: Mapping[str, Any], spec: DesignSpec) -> dict[str, Any]:
     """The index columns of one build report."""
     pred = report.get("prediction") or {}
-    if not pred:
-        try:
-            from moldgen.model import predict
-            pred = predict(spec).to_dict()
-        except ImportError:
-            pred = {}
+    plate = pred.get("plate") or {}
     channel = report.get("channel") or {}
     parts = report.get("parts") or {}
     tri = [p.get("triangles") for p in parts.values() if isinstance(p, Mapping)]
-    optional = {k: _num(pred[k]) for k in OPTIONAL_COLUMNS if pred.get(k) is not None}
+    tier_of = {"phi_deg_large": "large", "phi_deg_fe": "fe"}
+    optional = {k: _plate_value(plate, k, tier_of.get(k, "composite"))
+                for k in OPTIONAL_COLUMNS if plate.get(k) is not None}
     return {
-        "phi_thin_deg": _num(pred.get("phi_deg_thin")),
-        "phi_composite_deg": _num(pred.get("phi_deg_composite")),
+        **as_built_columns(report),
         "dome_height_mm": _num(pred.get("dome_height_mm")),
         "cavity_volume_ml": _num(pred.get("cavity_volume_ml")),
         "channel_volume_ml": _num(channel.get("volume_ml")),
         "silicone_mass_g": _silicone_mass(report.get("silicone")),
         "triangles": int(sum(t for t in tri if isinstance(t, (int, float)))) if tri else None,
+        "phi_composite_deg": _plate_value(plate, "phi_deg_composite", "composite"),
+        "phi_thin_deg": _plate_value(plate, "phi_deg_thin", "thin"),
         **optional,
-        **as_built_columns(report),
         "parts": sorted(parts),
     }
 

@@ -69,16 +69,44 @@ def run_build(spec, options, out: str | None = None) -> None:
     click.echo("\n".join(lines))
 
 
-def as_built_line(ab: dict) -> str:
-    """The as-built verdict beside the plate model's phi (report ``as_built``)."""
-    if not ab or ab.get("skipped"):
-        return "as built: not verified (--no-verify)"
-    pts = ", ".join(f"{p['label']} phi {p['phi_deg']:+.2f} deg at {p['pressure_kpa']:.3g} kPa"
-                    for p in ab["points"])
-    env = ab["envelope"]
-    return (f"as built (section FE): {ab['convex_face']} face convex; {pts}; envelope to "
-            f"{env['max_pressure_kpa']:.3g} kPa / {env['max_input_volume_ml']:.3g} mL "
-            f"({env['limited_by']})")
+def prediction_lines(pred: dict) -> list[str]:
+    """The build summary's prediction: the as-built headline first (report ``prediction``),
+    then the plate model's one labelled line (no number from a tier outside its validity)."""
+    if not pred:
+        return []
+    if pred.get("phi_deg") is None:
+        lines = [f"predicted (as built): not run ({pred.get('skipped') or 'no verdict'})"]
+    else:
+        c, w = pred["condition"], pred["working"]
+        if w.get("reached"):
+            work = (f"working ({w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL): "
+                    f"phi {w['phi_deg']:.2f} deg")
+        else:
+            work = (f"working pressure {w['working_pressure_kpa']:g} kPa beyond the envelope: "
+                    f"it ends at {w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL "
+                    f"({w['limited_by']}), phi {w['phi_deg']:.2f} deg there")
+        lines = [f"predicted phi (as built): {pred['phi_deg']:.2f} deg at {c['label']} "
+                 f"({c['pressure_kpa']:.3g} kPa); dome height {pred['dome_height_mm']:.2f} mm, "
+                 f"cavity {pred['cavity_volume_ml']:.2f} mL; {work}; "
+                 f"{pred['convex_face']} face convex"]
+    lines.append(plate_summary(pred.get("plate") or {}))
+    return lines
+
+
+def plate_summary(plate: dict) -> str:
+    """One labelled line of the report's ``plate`` block."""
+    parts = []
+    for tier, v in (plate.get("tiers") or {}).items():
+        name = "thin film" if tier == "thin" else tier
+        if v["valid"]:
+            parts.append(f"{name} phi {plate[f'phi_deg_{tier}']:.2f} deg")
+        else:
+            parts.append(f"{name} not applicable ({v['reasons'][0]})")
+    line = f"  {plate.get('label', 'plate model')}, misfit {plate.get('profile')}: " \
+        + "; ".join(parts)
+    notes = [f"\n    warning (plate model): {w}" for w in plate.get("warnings") or ()
+             if any(v["valid"] for v in (plate.get("tiers") or {}).values())]
+    return line + "".join(notes)
 
 
 def summary(report: dict, out_dir: Path) -> str:
@@ -101,19 +129,7 @@ def summary(report: dict, out_dir: Path) -> str:
         lines.append(f"  {'casting':<13} {cs['file']}  (mix {cs['total_mix_g']:.1f} g Ecoflex "
                      f"00-50: {cs['total_part_a_g']:.2f} g A + {cs['total_part_b_g']:.2f} g B)")
     lines.append(f"  {'report':<13} report.json")
-    pred = report.get("prediction") or {}
-    if pred:
-        lines.append(f"predicted phi: {pred['phi_deg_composite']:.2f} deg (composite), "
-                     f"{pred['phi_deg_thin']:.2f} deg (thin film, the paper's); "
-                     f"dome height {pred['dome_height_mm']:.2f} mm, "
-                     f"cavity {pred['cavity_volume_ml']:.2f} mL")
-        if pred.get("phi_deg_large") is not None:
-            lines.append(f"large rotation: phi {pred['phi_deg_large']:.2f} deg (the reported one)")
-        if pred.get("adhesion_force_n") is not None:
-            lines.append(f"adhesion: holding force {pred['adhesion_force_n']:.2f} N")
-        if pred.get("gripper_aperture_mm") is not None:
-            lines.append(f"gripper: closed aperture {pred['gripper_aperture_mm']:.1f} mm")
-    lines.append(as_built_line(report.get("as_built") or {}))
+    lines[0:0] = prediction_lines(report.get("prediction") or {})
     ch = report.get("channel") or {}
     if ch:
         lines.append(f"channel: {ch['turns']:.2f} turns, {ch['volume_ml']:.2f} mL, height "

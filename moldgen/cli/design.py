@@ -1,7 +1,9 @@
-"""``moldgen design``: find theta (and optionally h_f, R_in) that meets a target, then build.
+"""``moldgen design``: find theta (and what else the user frees) that meets a target, then build.
 
-``--by simulate`` searches with the section FE of the moulds as built instead of the plate
-model (moldgen.simdesign)."""
+By default (``--by simulate``) the search runs on the moulds as built: the section FE of the
+section the moulds make (moldgen.simdesign), the target met at ``--at-volume`` or
+``--at-pressure`` (default: the design's working pressure). ``--by plate`` keeps the paper's
+method: its analytic plate model with the DIC misfit (moldgen.inverse)."""
 
 from __future__ import annotations
 
@@ -22,13 +24,16 @@ from moldgen.parts import FORMATS
 @click.option("--free", "free_text", default="",
               help="Also free these (comma list): hf, rin; with --by simulate: hf, hc, "
                    "channel_width, channel_wall, sheet. theta is always free.")
-@click.option("--by", "by", type=click.Choice(["model", "simulate"]), default="model",
-              help="Search with the plate model (model) or the section FE of the moulds as "
-                   "built (simulate: needs --at-volume or --at-pressure) [model].")
+@click.option("--by", "by", type=click.Choice(["simulate", "plate", "model"]),
+              default="simulate",
+              help="Search the moulds as built with the section FE (simulate) or with the "
+                   "paper's plate model and its DIC misfit (plate; 'model' is the 0.1.x name) "
+                   "[simulate].")
 @click.option("--at-volume", "at_volume", type=float, default=None,
               help="With --by simulate: the input volume the target angle is met at, mL.")
 @click.option("--at-pressure", "at_pressure", type=float, default=None,
-              help="With --by simulate: the pressure the target angle is met at, kPa.")
+              help="With --by simulate: the pressure the target angle is met at, kPa "
+                   "[the design's --working-pressure].")
 @click.option("--material", "material", default=None,
               help="With --by simulate: the silicone's constants (as moldgen simulate) "
                    "[marechal-yeoh].")
@@ -64,6 +69,11 @@ def design(target_angle, target_volume, free_text, by, at_volume, at_pressure, m
     from moldgen.inverse import find_design, parse_free
 
     explicit_name = kwargs.get("name")
+    if by == "simulate" and target_volume is not None and target_angle is None:
+        raise SpecError("--target-volume", target_volume,
+                        "--target-angle with --by simulate (the default: the FE's target is "
+                        "the rim angle); --by plate designs a cavity volume with the paper's "
+                        "plate model")
     if by == "simulate":
         spec = _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
                             material, mesh_size, coarse_mesh_size, envelope, as_json, kwargs)
@@ -79,7 +89,7 @@ def design(target_angle, target_volume, free_text, by, at_volume, at_pressure, m
         raise SpecError("--target-angle/--target-volume", None, "exactly one of the two")
     kind, target = ("angle", target_angle) if target_angle is not None else ("volume",
                                                                              target_volume)
-    base = spec_from_options(kwargs)
+    base = spec_from_options(kwargs)   # profile auto: the plate model's DIC calibration
     tier = base.model
     if tier in ("large", "fe"):  # search with composite, refine the found design under the tier
         base = dataclasses.replace(base, model="composite")
@@ -89,8 +99,11 @@ def design(target_angle, target_volume, free_text, by, at_volume, at_pressure, m
 
         result = refine(result, tier)
     if as_json:
-        click.echo(json.dumps(result.to_dict(), indent=None, sort_keys=True))
+        click.echo(json.dumps({**result.to_dict(), "by": "plate (the paper's Eq. 2-5, its DIC "
+                               "misfit)"}, indent=None, sort_keys=True))
     else:
+        click.echo("by the paper's plate model (Eq. 2-5, its DIC misfit): not the moulds as "
+                   "built -- drop --by plate for that")
         _echo_table(result)
     for w in result.warnings:
         click.echo(f"warning: {w}", err=True)
@@ -120,6 +133,8 @@ def _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
                         "--target-angle with --by simulate (the FE's target is the rim angle)")
     mat = get_material(material or DEFAULT_MATERIAL)
     base = spec_from_options(kwargs)
+    if at_volume is None and at_pressure is None:   # the design's working pressure
+        at_pressure = base.working_pressure
     err = click.get_text_stream("stderr")
     log = None if as_json else (lambda line: click.echo(line, file=err))
     result = find_design_by_simulation(

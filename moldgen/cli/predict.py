@@ -1,4 +1,5 @@
-"""``moldgen predict``: the doming model only (no CAD kernel is imported)."""
+"""``moldgen predict``: the moulds as built (section FE) and the plate model beside it (no CAD
+kernel is imported)."""
 
 from __future__ import annotations
 
@@ -10,71 +11,88 @@ import click
 from moldgen.cli.options import design_options, material_option, spec_from_options
 
 
-def _table(p) -> str:
-    s = p.spec
-    head = (f"R = {s.R:g} mm, R_in = {s.R_in:g} mm (R_in/R = {s.rin:g}), h_s = {s.h_s:g} mm, "
-            f"h_f = {s.h_f:g} mm, theta = {s.theta:g} deg, nu = {s.nu:g}, strain = {s.strain:g}, "
-            f"E_f/E_s = {s.E_f / s.E_s:g}")
-    rows = [
-        ("doming angle phi", "deg", p.phi_deg_composite, p.phi_deg_thin, "{:.3f}"),
-        ("dome height", "mm", p.dome_height_mm_composite, p.dome_height_mm_thin, "{:.3f}"),
-        ("cavity volume", "mL", p.cavity_volume_ml_composite, p.cavity_volume_ml_thin, "{:.3f}"),
-    ]
-    lines = [head, f"profile: {p.profile} -- {p.profile_description}", ""]
-    lines.append(f"{'':22s}{'unit':>6s}{'composite':>14s}{'thin (paper model)':>22s}")
-    for label, unit, comp, thin, fmt in rows:
-        lines.append(f"{label:22s}{unit:>6s}{fmt.format(comp):>14s}{fmt.format(thin):>22s}")
+def _head(s) -> str:
+    return (f"R = {s.R:g} mm, R_in = {s.R_in:g} mm (R_in/R = {s.rin:g}), h_s = {s.h_s:g} mm, "
+            f"h_f = {s.h_f:g} mm, h_c = {s.h_c:g} mm, theta = {s.theta:g} deg, working pressure "
+            f"{s.working_pressure:g} kPa")
+
+
+def as_built_table(d) -> list[str]:
+    """The as-built block of ``moldgen predict``: both points side by side."""
+    from moldgen.prediction import working_phrase
+
+    ab = d.as_built
+    h, w = d.headline, d.working
+    col = "working" if d.working_limited_by is None else "envelope end"
+    rows = [("input volume", "mL", h.input_volume_ml, w.input_volume_ml, "{:.3f}"),
+            ("pressure", "kPa", h.pressure_kpa, w.pressure_kpa, "{:.3f}"),
+            ("doming angle phi", "deg", h.phi_deg, w.phi_deg, "{:.3f}"),
+            ("dome height", "mm", h.dome_height_mm, w.dome_height_mm, "{:.3f}"),
+            ("cavity volume", "mL", h.cavity_volume_ml, w.cavity_volume_ml, "{:.3f}")]
+    lines = [f"as built ({ab.construction}; {ab.model}): {ab.convex_face} face convex", "",
+             f"{'':22s}{'unit':>6s}{h.label:>14s}{col:>16s}"]
+    for label, unit, a, b, fmt in rows:
+        lines.append(f"{label:22s}{unit:>6s}{fmt.format(a):>14s}{fmt.format(b):>16s}")
     lines.append("")
-    mark = "dome height at the inner edge" if s.is_annulus else "dome height at the centre"
-    lines.append(f"reported (--model {p.model}): phi_deg = {p.phi_deg:.3f} deg; {mark}; "
-                 f"composite/thin = {p.composite_over_thin:.4g}")
-    if s.is_annulus:
-        lines.append(f"cavity volume excludes the hole's cylinder pi R_in^2 u_z(R_in) = "
-                     f"{p.hole_cylinder_volume_ml:.3f} mL")
-    for tier in ("large", "fe"):
-        if getattr(p, f"phi_deg_{tier}") is not None:
-            lines.append(f"{tier}: phi_deg = {getattr(p, f'phi_deg_{tier}'):.3f} deg, dome height "
-                         f"{getattr(p, f'dome_height_mm_{tier}'):.3f} mm, cavity volume "
-                         f"{getattr(p, f'cavity_volume_ml_{tier}'):.3f} mL")
-    if p.adhesion is not None:
+    lines.append(working_phrase(d.spec, w, d.working_limited_by) + "; envelope to "
+                 f"{ab.envelope.max_pressure_kpa:.3g} kPa / {ab.envelope.max_input_volume_ml:.3g} "
+                 f"mL ({ab.envelope.limited_by})")
+    lines += [f"warning: {x}" for x in d.warnings]
+    return lines
+
+
+def plate_lines(p) -> list[str]:
+    """The plate model's labelled line, its own warnings beside it, and its device outputs
+    (from its composite or large tier, shown only where that tier is valid)."""
+    from moldgen.prediction import plate_line
+
+    lines = [plate_line(p), f"  misfit: {p.profile} -- {p.profile_description}"]
+    lines += [f"  warning (plate model): {w}" for w in p.warnings]
+    if p.adhesion is not None and p.valid(p.adhesion["tier"]):
         a = p.adhesion
-        lines.append(f"adhesion ({a['tier']}): holding force {a['adhesion_force_n']:.2f} N, cavity "
-                     f"under-pressure {a['cavity_pressure_kpa']:.3f} kPa ({a['assumes']})")
-    if p.gripper is not None:
+        lines.append(f"  adhesion ({a['tier']} plate): holding force {a['adhesion_force_n']:.2f} N,"
+                     f" cavity under-pressure {a['cavity_pressure_kpa']:.3f} kPa ({a['assumes']})")
+    if p.gripper is not None and p.valid(p.gripper["tier"]):
         g = p.gripper
-        lines.append(f"gripper ({g['tier']}): aperture {g['aperture_open_mm']:.1f} mm open -> "
-                     f"{g['aperture_closed_mm']:.1f} mm closed; graspable diameters "
+        lines.append(f"  gripper ({g['tier']} plate): aperture {g['aperture_open_mm']:.1f} mm open "
+                     f"-> {g['aperture_closed_mm']:.1f} mm closed; graspable diameters "
                      f"{g['graspable_min_mm']:.1f}-{g['graspable_max_mm']:.1f} mm")
-    lines.append(f"validity: {p.validity}")
+    return lines
+
+
+def _table(d) -> str:
+    lines = [_head(d.spec), ""]
+    if d.as_built is not None:
+        lines += as_built_table(d)
+    lines.append("")
+    lines += plate_lines(d.plate)
     return "\n".join(lines)
 
 
-@click.command(help="Predict doming angle, dome profile and cavity volume (model only).")
+def _json(d) -> dict:
+    return {**d.to_dict(), "spec": d.spec.to_dict()}
+
+
+@click.command(help="Predict the doming angle, dome height and cavity volume of the moulds as "
+               "built (the section FE at 4 mL and at the working pressure), with the paper's "
+               "plate model beside it.")
 @design_options
-@click.option("--json", "as_json", is_flag=True, help="Print one flat JSON object.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--profile-out", "profile_out", type=click.Path(dir_okay=False), default=None,
-              help="Write u_z(r) of both models to this CSV file.")
+              help="Write the plate model's u_z(r) (both linear tiers) to this CSV file.")
 @material_option
 def predict(as_json: bool, profile_out: str | None, material: str, **kwargs) -> None:
-    from moldgen.model import predict as run_model
-
+    from moldgen.prediction import predict as run
     from moldgen.simulate.material import load_material
 
     spec = spec_from_options(kwargs)
-    mat = load_material(material)    # a bad name or file: one line, whatever the profile
-    if spec.profile == "simulated":  # the only model input the silicone's constants change
-        from moldgen.model import predict_profile
-        from moldgen.simulate.profile import simulated_profile
-
-        p = predict_profile(spec, simulated_profile(spec, material=mat))
-    else:
-        p = run_model(spec)
-    for w in p.warnings:
-        click.echo(f"warning: {w}", err=True)
+    load_material(material)    # a bad name or file: one line, before the FE
+    d = run(spec, material=material)
     if as_json:
-        click.echo(json.dumps(p.to_dict(), allow_nan=False))
+        click.echo(json.dumps(_json(d), allow_nan=False))
     else:
-        click.echo(_table(p))
+        click.echo(_table(d))
+    p = d.plate
     if profile_out:
         try:
             with open(profile_out, "w", newline="", encoding="utf-8") as fh:

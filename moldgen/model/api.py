@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -85,6 +85,21 @@ class Prediction:
     adhesion: dict | None = None
     gripper: dict | None = None
     bifurcation_ratio: float | None = None
+    #: tier -> why its numbers are not a prediction (empty: valid). A tier outside its validity
+    #: keeps its numbers in the JSON, with ``valid: false`` and these reasons; no summary or
+    #: page shows them.
+    invalid: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def valid(self, tier: str) -> bool:
+        return not self.invalid.get(tier)
+
+    def tiers_computed(self) -> tuple[str, ...]:
+        return (*MODELS, *(t for t in EXTRA_TIERS if getattr(self, f"phi_deg_{t}") is not None))
+
+    def validity_by_tier(self) -> dict[str, dict[str, Any]]:
+        """``{tier: {"valid": bool, "reasons": [...]}}`` of every computed tier."""
+        return {t: {"valid": self.valid(t), "reasons": list(self.invalid.get(t, ()))}
+                for t in self.tiers_computed()}
 
     def _pick(self, name: str):
         value = getattr(self, f"{name}_{self.model}", None)
@@ -171,6 +186,7 @@ class Prediction:
                 d[f"gripper_{k}"] = v
         if self.bifurcation_ratio is not None:
             d["bifurcation_ratio"] = self.bifurcation_ratio
+        d["tiers"] = self.validity_by_tier()
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in d.items()}
 
@@ -224,28 +240,24 @@ def predict_profile(spec, profile: Profile, *, n_points: int = PROFILE_POINTS,
     from moldgen.model.devices import device_outputs
 
     out.update(device_outputs(spec, profile, out, warnings, large))
-    phi_rep = math.radians(abs(out[f"phi_deg_{spec.model}"]))
-    if spec.model in MODELS and phi_rep > SMALL_SLOPE_WARN_RAD:
-        warnings.append(
-            f"rim slope {math.degrees(phi_rep):.1f} deg exceeds ~"
-            f"{math.degrees(SMALL_SLOPE_WARN_RAD):.0f} deg: beyond the small-deflection range of "
-            "the linear plate model, treat the numbers as indicative")
-    height = out[f"dome_height_mm_{spec.model}"]
-    thickness = spec.h_s + spec.h_f
-    if spec.model in MODELS and height > DOME_HEIGHT_WARN_FRACTION * thickness:
-        warnings.append(
-            f"dome height {height:.3g} mm exceeds {DOME_HEIGHT_WARN_FRACTION:g} x the plate "
-            f"thickness ({thickness:g} mm): mid-plane stretching, which the linear plate model "
-            "ignores, is no longer small; treat the numbers as indicative")
-    S, _, film = cf.stack_args(spec)
-    if S > 0 and S > THIN_FILM_LIMIT * spec.E_s * spec.h_s:
-        warnings.append(
-            f"thin-film model: the sheet's in-plane stiffness is "
-            f"{S / (spec.E_s * spec.h_s):.3g} x the channelled layer's, far outside the "
-            f"thin-film limit (film << substrate); phi_deg_thin ({out['phi_deg_thin']:.3g} deg) "
-            "is not a prediction for this construction -- use composite, large or the "
-            "section FE")
-    if spec.model == "thin" and spec.h_f / spec.h_s > 0.1:
+    invalid = _invalid_tiers(spec, profile, out)
+    for model in MODELS:
+        if model != spec.model or invalid.get(model):   # the reported tier's own range
+            continue
+        phi = abs(out[f"phi_deg_{model}"])
+        if phi > math.degrees(SMALL_SLOPE_WARN_RAD):
+            warnings.append(
+                f"{model}: rim slope {phi:.1f} deg exceeds ~"
+                f"{math.degrees(SMALL_SLOPE_WARN_RAD):.0f} deg: beyond the small-deflection range "
+                "of the linear plate model, treat the numbers as indicative")
+        height = out[f"dome_height_mm_{model}"]
+        thickness = spec.h_s + spec.h_f
+        if height > DOME_HEIGHT_WARN_FRACTION * thickness:
+            warnings.append(
+                f"{model}: dome height {height:.3g} mm exceeds {DOME_HEIGHT_WARN_FRACTION:g} x the "
+                f"plate thickness ({thickness:g} mm): mid-plane stretching, which the linear "
+                "plate model ignores, is no longer small; treat the numbers as indicative")
+    if spec.model == "thin" and spec.h_f / spec.h_s > 0.1 and not invalid.get("thin"):
         ratio = out["phi_deg_composite"] / out["phi_deg_thin"] if out["phi_deg_thin"] else 1.0
         warnings.append(
             f"thin-film model with h_f/h_s = {spec.h_f / spec.h_s:.3g} (assumes h_f << h_s): "
@@ -253,9 +265,46 @@ def predict_profile(spec, profile: Profile, *, n_points: int = PROFILE_POINTS,
     r = x * R
     r.setflags(write=False)
     return Prediction(
-        spec=spec, model=spec.model, profile=spec.profile,
+        spec=spec, model=spec.model, profile=profile.name,
         profile_description=profile.description, peak_r_over_R=profile.peak_r_over_R,
-        r_mm=r, warnings=tuple(warnings), validity=validity, **out)
+        r_mm=r, warnings=tuple(warnings), validity=validity, invalid=invalid, **out)
+
+
+#: A linear tier's rotation is its rim slope: past a quarter turn the number is no angle a
+#: protractor could read (the thin tier with a sheet printed 84090 deg in 0.1.x).
+MAX_LINEAR_PHI_DEG = 90.0
+
+
+def _invalid_tiers(spec, profile, out: dict[str, Any]) -> dict[str, tuple[str, ...]]:
+    """Tier -> the reasons its numbers are not a prediction for ``spec``: the thin-film limit,
+    a slope past a quarter turn, the composite tier outside its 5 % band against the
+    large-rotation plate (benchmarks/model_tiers.py), a disk past its bifurcation."""
+    from moldgen.model.devices import tier_advice
+
+    reasons: dict[str, list[str]] = {}
+    band = tier_advice(spec, profile, out)
+    if band:
+        reasons["composite"] = band
+    S, _, _ = cf.stack_args(spec)
+    if S > 0 and S > THIN_FILM_LIMIT * spec.E_s * spec.h_s:
+        reasons.setdefault("thin", []).append(
+            f"the sheet's in-plane stiffness is {S / (spec.E_s * spec.h_s):.3g} x the "
+            f"channelled layer's, far outside the thin-film limit ({THIN_FILM_LIMIT:g}: film << "
+            "substrate)")
+    for model in MODELS:
+        phi = out[f"phi_deg_{model}"]
+        if math.isfinite(phi) and abs(phi) > MAX_LINEAR_PHI_DEG:
+            reasons.setdefault(model, []).append(
+                f"rim slope {phi:.4g} deg: a linear plate's rotation is its slope, meaningless "
+                f"past {MAX_LINEAR_PHI_DEG:g} deg")
+    ratio = out.get("bifurcation_ratio")
+    if ratio is not None and ratio >= 1.0:
+        why = (f"mean curvature {ratio:.3g} x the free disk's bifurcation curvature (Masters & "
+               "Salamon 1993 / Freund 2000): past the branch where an axisymmetric dome turns "
+               "saddle or cylindrical, which no axisymmetric plate tier describes")
+        for tier in (*MODELS, *(t for t in EXTRA_TIERS if out.get(f"phi_deg_{t}") is not None)):
+            reasons.setdefault(tier, []).append(why)
+    return {k: tuple(v) for k, v in reasons.items()}
 
 
 def predict(spec, *, n_points: int = PROFILE_POINTS, tiers: tuple[str, ...] = ()) -> Prediction:

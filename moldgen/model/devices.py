@@ -63,13 +63,14 @@ def device_outputs(spec, profile, out: dict[str, Any], warnings: list[str],
     ratio, warn = loads.bifurcation(spec, lam.A, lam.D, phi_rad)
     if math.isfinite(ratio):
         res["bifurcation_ratio"] = ratio
-    if warn:
+    if warn and not ratio >= 1.0:   # past it: the tiers are invalid (moldgen.model.api)
         warnings.append(warn)
-    warnings.extend(_tier_advice(spec, profile, out))
     return res
 
 
-def _tier_advice(spec, profile, out: dict[str, Any]) -> list[str]:
+def tier_advice(spec, profile, out: dict[str, Any]) -> list[str]:
+    """Why the composite tier leaves its 5 % band against the large-rotation plate (empty: it
+    stays in it, or a more complete tier is reported)."""
     if spec.model not in ("composite", "thin"):   # a more complete tier is already reported
         return []
     if out.get("phi_deg_large"):

@@ -91,6 +91,8 @@ def predict_many(R=38.0, rin=0.0, h_s=9.0, h_f=1.0, theta=0.0, strain=0.2, nu=C.
         for k in _VECTOR_PARAMS:
             _check(k, arr[k])
     shape = np.broadcast_shapes(*(v.shape for v in arr.values()))
+    if profile == "auto":   # the plate model without an FE run: the paper's DIC calibration
+        profile = "calibrated"
     if profile not in ("calibrated", "uniform"):
         raise SpecError("profile", profile, "calibrated or uniform (vectorised closed form)")
     size = int(np.prod(shape))

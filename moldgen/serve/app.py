@@ -6,7 +6,7 @@ base, as ``--template`` is for the CLI):
 - ``GET /``: the page; ``GET /static/...``: its script, style and the vendored three.js.
 - ``GET /api/schema``: every DesignSpec field (:func:`moldgen.schema.spec_schema`), the
   templates' fields, the part and picture names.
-- ``POST /api/predict``: ``moldgen predict --json``'s object.
+- ``POST /api/predict``: ``moldgen predict --json``'s object (the as-built prediction).
 - ``POST /api/build``: a zip of the files ``moldgen build`` writes (``<name>/...``).
 - ``GET /api/parts``, ``GET /api/mesh/<part>``: the design's parts and one part's binary STL.
 - ``GET /api/picture/<layout|profile>``: the build's ``--preview`` pictures (SVG).
@@ -330,7 +330,7 @@ def _schema() -> dict:
     fields = []
     for f in spec_schema():
         d = f.to_dict()
-        if f.name == "profile":  # the served subset (no files, no FE inside a prediction)
+        if f.name == "profile":  # the served subset (no files)
             d["choices"] = list(inputs.SERVED_PROFILES)
         fields.append(d)
     return {"fields": fields,
@@ -340,7 +340,9 @@ def _schema() -> dict:
 
 
 def _predict(spec) -> dict:
-    """What ``moldgen predict --json`` prints (moldgen.cli.predict: ``predict(spec).to_dict()``)."""
-    from moldgen.model import predict
+    """What ``moldgen predict --json`` prints: the moulds as built (the section FE, through the
+    simulation cache) and the plate block (moldgen.prediction)."""
+    from moldgen.cli.predict import _json
+    from moldgen.prediction import predict
 
-    return predict(spec).to_dict()
+    return _json(predict(spec))

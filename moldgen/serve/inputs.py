@@ -23,7 +23,7 @@ from moldgen.spec import (FIELD_NAMES, PROFILE_NAMES, TEMPLATES, DesignSpec, loa
                           spec_from_mapping)
 
 #: Strain profiles the server evaluates (no file, no FE inside a predict).
-SERVED_PROFILES = tuple(p for p in PROFILE_NAMES if p != "simulated")
+SERVED_PROFILES = PROFILE_NAMES   # every named profile (simulated: from the prediction's own FE)
 #: A design name becomes file names and the zip's folder: a plain stem only.
 NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,63}")
 NAME_RULE = "letters, digits, '.', '_' or '-' (1-64, not starting with '.' or '-'), or empty"
@@ -84,7 +84,7 @@ def spec_from_request(data: Any, extra_keys: tuple[str, ...] = ()) -> tuple[Desi
             data[key] = float(value)
     if "profile" in data and data["profile"] not in SERVED_PROFILES:
         raise SpecError("--profile", _short(data["profile"]), "one of " + ", ".join(SERVED_PROFILES)
-                        + " (moldgen serve reads no files and runs no FE inside a prediction)")
+                        + " (moldgen serve reads no files)")
     if "name" in data:
         name = data["name"]
         if not isinstance(name, str) or (name and not NAME_RE.fullmatch(name)):

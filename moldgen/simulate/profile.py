@@ -15,14 +15,16 @@ from moldgen import constants as C
 
 
 def simulated_profile(spec, *, volume_ml: float = C.SIM_PROFILE_VOLUME_ML, sim=None,
-                      material=None):
+                      material=None, step=None):
+    """The profile from ``sim``'s ``step`` (default its last), or from a cached run to
+    ``volume_ml`` when ``sim`` is None."""
     from moldgen.profiles import Profile, from_table
     from moldgen.simulate.cache import simulate
 
     if sim is None:
         kw = {} if material is None else {"material": material}
         sim = simulate(spec, volumes=[volume_ml], **kw)
-    st = sim.steps[-1]
+    st = sim.steps[-1] if step is None else step
     r = np.asarray(st.strain_top[0])
     e = np.asarray(st.strain_top[1])
     xs = np.concatenate(([spec.rin], r, [1.0]))
@@ -33,7 +35,7 @@ def simulated_profile(spec, *, volume_ml: float = C.SIM_PROFILE_VOLUME_ML, sim=N
         warn = (f"simulation stopped at {st.input_volume_ml:.3g} mL before {volume_ml:g} mL "
                 f"({sim.stopped}); the profile is the last converged one",)
     desc = (f"simulated top-surface strain at V_in = {st.input_volume_ml:.3g} mL "
-            f"(P = {st.pressure_kpa:.3g} kPa; {sim.material.name}, channel on the "
-            f"{sim.section.channel_face} face)")
+            f"(P = {st.pressure_kpa:.3g} kPa; {sim.material.name}, mesh "
+            f"{sim.mesh['size_mm']:g} mm, channel on the {sim.section.channel_face} face)")
     return Profile("simulated", tab.x, tab.e0, tab.e1, desc, warnings=warn,
                    peak_r_over_R=float(r[int(np.argmax(e))]))

@@ -3,8 +3,8 @@ state at the points a user works at -- from the section FE (:func:`moldgen.simul
 of the section the moulds and the construction make.
 
 Points: ``"4 mL"`` (the paper's input volume; the calibrated strain profile's reference) and
-``"working"`` (the working pressure, default WORKING_PRESSURE_KPA, the paper's actuation
-pressure, or the envelope's end where the section cannot reach it). ``convex_face`` is the
+``"working"`` (the design's working pressure, ``spec.working_pressure``, or the envelope's end
+where the section cannot reach it). ``convex_face`` is the
 face that bulges at the working point: "top" is the paper's doming (phi > 0).
 """
 
@@ -14,13 +14,12 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 from moldgen import constants as C
 
-#: The paper's actuation pressure (Tang & Yin, section 2.3: the actuators are driven at
-#: 30-40 kPa; Fig 4 at 30 kPa), kPa.
-WORKING_PRESSURE_KPA = 30.0
+#: The paper's actuation pressure, kPa: the spec's default working pressure.
+from moldgen.spec import DEFAULT_WORKING_PRESSURE_KPA as WORKING_PRESSURE_KPA  # noqa: E402
 #: The paper's reference input volume (Fig 2-3 DIC at 4 mL), mL.
 REFERENCE_VOLUME_ML = C.SIM_PROFILE_VOLUME_ML
 #: The envelope's strain limit: an actuator in use whose roof or floor stretches past 100 %
@@ -73,6 +72,18 @@ class AsBuilt:
     construction: str
     elapsed_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    #: the simulation the points come from (not in the JSON): its 4 mL step feeds the plate
+    #: model's simulated misfit (moldgen.prediction), so one FE run serves both
+    run: Any = field(default=None, repr=False, compare=False)
+    working_reached: bool = True
+
+    @property
+    def reference(self) -> VerdictPoint:
+        return self.point("4 mL")
+
+    @property
+    def working(self) -> VerdictPoint:
+        return self.point("working")
 
     def point(self, label: str) -> VerdictPoint:
         return next(p for p in self.points if p.label == label)
@@ -112,17 +123,36 @@ def _limited_by(stopped: str | None) -> str:
     return stopped.split(":")[0]
 
 
-def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESSURE_KPA,
+def _working_material(material):
+    from moldgen.simulate.material import DEFAULT_MATERIAL, load_material
+
+    full = load_material(DEFAULT_MATERIAL if material is None else material)
+    return full, dataclasses.replace(full, max_stretch=min(full.max_stretch,
+                                                           WORKING_SURFACE_STRETCH))
+
+
+def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
+    """phi at the 4 mL reference point alone (volume control only), deg: the verdict's mesh
+    and material, for sensitivities (the casting sheet's h_f step)."""
+    from moldgen.simulate.cache import simulate
+
+    run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
+                   h=h)
+    step = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
+    return float(step.phi_deg)
+
+
+def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
              h: float = VERDICT_MESH_MM,
              progress: Callable[[float], None] | None = None) -> AsBuilt:
     """The verdict of ``spec``'s moulds as built (see the module docstring)."""
     from moldgen.construction import describe
     from moldgen.simulate.cache import simulate  # cached by spec digest + options
-    from moldgen.simulate.material import DEFAULT_MATERIAL, load_material
 
     t0 = time.perf_counter()
-    full = load_material(DEFAULT_MATERIAL if material is None else material)
-    mat = dataclasses.replace(full, max_stretch=min(full.max_stretch, WORKING_SURFACE_STRETCH))
+    if working_pressure_kpa is None:
+        working_pressure_kpa = spec.working_pressure
+    full, mat = _working_material(material)
     # one continuation: volume control to 4 mL, then pressure control to the working pressure
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], then_pressures=[working_pressure_kpa],
                    material=mat, h=h, progress=progress)
@@ -155,4 +185,4 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     return AsBuilt(model=model, convex_face=convex, envelope=env, points=tuple(points),
                    working_pressure_kpa=float(working_pressure_kpa), material=full.name,
                    construction=describe(spec), elapsed_s=time.perf_counter() - t0,
-                   notes=tuple(notes))
+                   notes=tuple(notes), run=run, working_reached=not run.stopped)

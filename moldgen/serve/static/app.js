@@ -215,11 +215,24 @@ async function predict() {
     $("phi").textContent = fmt(p.phi_deg);
     $("dome").textContent = fmt(p.dome_height_mm);
     $("cavity").textContent = fmt(p.cavity_volume_ml);
-    const note = $("model-note");
-    note.textContent = `${p.model} plate, profile ${p.profile}; thin-film (the paper's) φ ${fmt(p.phi_deg_thin)}°`;
-    note.title = p.validity;
+    const c = p.condition || {};
+    const w = p.working || {};
+    const work = w.reached
+      ? `working ${fmt(w.pressure_kpa)} kPa: φ ${fmt(w.phi_deg)}°`
+      : `working pressure ${fmt(w.working_pressure_kpa)} kPa beyond the envelope (ends at ${fmt(w.pressure_kpa)} kPa, ${w.limited_by}; φ ${fmt(w.phi_deg)}° there)`;
+    $("model-note").textContent = `as built (section FE) at ${c.label}, ${fmt(c.pressure_kpa)} kPa; ${work}`;
+    const plate = p.plate || {};
+    const tiers = Object.entries(plate.tiers || {}).map(([t, v]) => (v.valid
+      ? `${t === "thin" ? "thin film" : t} φ ${fmt(plate[`phi_deg_${t}`])}°`
+      : `${t === "thin" ? "thin film" : t} not applicable`));
+    const pn = $("plate-note");
+    pn.textContent = `${plate.label}, misfit ${plate.profile}: ${tiers.join("; ")}`;
+    pn.title = [plate.validity, ...Object.entries(plate.tiers || {}).filter(([, v]) => !v.valid)
+      .map(([t, v]) => `${t}: ${v.reasons.join("; ")}`)].join("\n");
+    const anyValid = Object.values(plate.tiers || {}).some((v) => v.valid);
+    const shown = [...(p.warnings || []), ...(anyValid ? (plate.warnings || []).map((x) => `plate model: ${x}`) : [])];
     const ul = $("warnings");
-    ul.replaceChildren(...(p.warnings || []).map((w) => {
+    ul.replaceChildren(...shown.map((w) => {
       const li = document.createElement("li");
       li.textContent = w;
       return li;

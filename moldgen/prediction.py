@@ -1,0 +1,239 @@
+"""One prediction per design: the moulds as built.
+
+:func:`predict` is the answer every command shows (``moldgen predict``, the build summary,
+report.json ``prediction``, the casting sheet, the catalogue, ``moldgen design``, serve's
+headline, the part files' annotations): the section FE of the section the moulds and the
+construction make (:func:`moldgen.simulate.verdict.as_built`), at named conditions --
+
+- ``"4 mL"``: the paper's reference input volume (its DIC and Fig 2-3 are at 4 mL);
+- ``"working"``: the design's working pressure (``spec.working_pressure``), or the end of the
+  envelope where the section balloons or reaches its limit point first (``limited_by`` says
+  which).
+
+The headline (``phi_deg``, ``dome_height_mm``, ``cavity_volume_ml``) is the 4 mL point, the
+condition named beside it (``condition``). The paper's analytic plate model (Eq. 2-5) stays, as
+what it is: the ``plate`` block (:class:`moldgen.model.Prediction`), with its misfit profile
+named -- by default the simulated top-surface strain of the same FE run where the layer carries
+a sheet, the paper's DIC calibration where it does not -- and each tier's validity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+#: The point whose numbers are the headline: the paper's reference input volume.
+HEADLINE_POINT = "4 mL"
+
+
+@dataclass(frozen=True)
+class DesignPrediction:
+    """The as-built prediction of one design (see the module docstring).
+
+    ``as_built`` is None only where the FE was not run (a build with ``--no-verify``); then
+    there is no headline (``phi_deg`` is None), and ``skipped`` says why.
+    """
+
+    spec: Any
+    plate: Any                       # moldgen.model.Prediction
+    as_built: Any = None             # moldgen.simulate.verdict.AsBuilt
+    skipped: str | None = None
+
+    # --- the headline ---------------------------------------------------------------------
+    @property
+    def headline(self):
+        return self.as_built.point(HEADLINE_POINT) if self.as_built is not None else None
+
+    @property
+    def phi_deg(self) -> float | None:
+        return self.headline.phi_deg if self.as_built is not None else None
+
+    @property
+    def dome_height_mm(self) -> float | None:
+        return self.headline.dome_height_mm if self.as_built is not None else None
+
+    @property
+    def cavity_volume_ml(self) -> float | None:
+        return self.headline.cavity_volume_ml if self.as_built is not None else None
+
+    @property
+    def working(self):
+        return self.as_built.working if self.as_built is not None else None
+
+    @property
+    def condition(self) -> dict[str, Any] | None:
+        h = self.headline
+        if h is None:
+            return None
+        return {"label": h.label, "input_volume_ml": h.input_volume_ml,
+                "pressure_kpa": h.pressure_kpa}
+
+    @property
+    def working_limited_by(self) -> str | None:
+        """None where the working pressure was reached, else what ended the envelope first."""
+        if self.as_built is None or self.as_built.working_reached:
+            return None
+        return self.as_built.envelope.limited_by
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What qualifies the headline (the plate block's own warnings stay with it)."""
+        if self.as_built is None:
+            return ()
+        out = []
+        ab = self.as_built
+        if not ab.domes_as_annotated:
+            out.append(f"as built the {ab.convex_face} face domes convex "
+                       + ("(the paper's doming is top convex, phi > 0): these moulds dome the "
+                          "other way; use a reinforced strain limiter (--strain-limiter paper|"
+                          "fibreglass|silk)" if ab.construction.startswith("no sheet") else
+                          "(the paper's doming is top convex, phi > 0): a stiffer sheet "
+                          "(--sheet-stiffness) or a thinner roof (--hs, --hc) would help; run "
+                          "`moldgen simulate` to see the section"))
+        return tuple(out)
+
+    # --- lines ---------------------------------------------------------------------------
+    def headline_line(self) -> str:
+        """The first line a user reads: phi, height and cavity at 4 mL, then the working point."""
+        if self.as_built is None:
+            return f"predicted (as built): not run ({self.skipped})"
+        h, w = self.headline, self.working
+        return (f"predicted phi (as built): {h.phi_deg:.2f} deg at {h.input_volume_ml:g} mL "
+                f"({h.pressure_kpa:.3g} kPa); dome height {h.dome_height_mm:.2f} mm, cavity "
+                f"{h.cavity_volume_ml:.2f} mL; {working_phrase(self.spec, w, self.working_limited_by)}")
+
+    def plate_line(self) -> str:
+        """The plate model's one labelled line (no number from a tier outside its validity)."""
+        return plate_line(self.plate)
+
+    # --- the part files' annotation -----------------------------------------------------
+    def stl_header(self) -> str:
+        """The text of every STL's 80-byte header: units and the as-built headline."""
+        if self.as_built is None:
+            return "moldgen binary STL, units: mm; no prediction (--no-verify)"
+        h = self.headline
+        return (f"moldgen STL mm; as built: phi {h.phi_deg:.2f} deg, cavity "
+                f"{h.cavity_volume_ml:.2f} mL at {h.label} {h.pressure_kpa:.3g} kPa")
+
+    def metadata(self) -> dict[str, str]:
+        """The 3MF's namespaced ``<metadata>`` (moldgen:name -> value)."""
+        if self.as_built is None:
+            return {"prediction": "none (--no-verify)"}
+        h, w = self.headline, self.working
+        return {"model": "as built (section FE)", "condition": h.label,
+                "phi_deg": f"{h.phi_deg:.4f}", "dome_height_mm": f"{h.dome_height_mm:.4f}",
+                "cavity_volume_ml": f"{h.cavity_volume_ml:.4f}",
+                "pressure_kpa": f"{h.pressure_kpa:.4f}",
+                "input_volume_ml": f"{h.input_volume_ml:.4f}",
+                "working_phi_deg": f"{w.phi_deg:.4f}",
+                "working_pressure_kpa": f"{w.pressure_kpa:.4f}",
+                "working_limited_by": self.working_limited_by or "reached"}
+
+    # --- JSON ------------------------------------------------------------------------------
+    def to_dict(self, with_as_built: bool = True) -> dict[str, Any]:
+        """report.json ``prediction`` / ``moldgen predict --json``: the headline with its
+        condition, both points, the envelope, and the ``plate`` block (``with_as_built``: the
+        whole verdict too, which report.json keeps beside it as ``as_built``)."""
+        d: dict[str, Any] = {
+            "phi_deg": self.phi_deg, "dome_height_mm": self.dome_height_mm,
+            "cavity_volume_ml": self.cavity_volume_ml, "condition": self.condition,
+            "model": "as built (section FE)" if self.as_built is not None else None,
+        }
+        if self.as_built is not None:
+            ab = self.as_built.to_dict()
+            w = ab["points"][1]
+            d["working"] = {**w, "working_pressure_kpa": self.as_built.working_pressure_kpa,
+                            "reached": self.as_built.working_reached,
+                            "limited_by": self.working_limited_by}
+            d["convex_face"] = ab["convex_face"]
+            d["envelope"] = ab["envelope"]
+            if with_as_built:
+                d["as_built"] = ab
+        else:
+            d["skipped"] = self.skipped
+        d["warnings"] = list(self.warnings)
+        d["plate"] = plate_block(self.plate)
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in d.items()}
+
+
+def working_phrase(spec, w, limited_by: str | None) -> str:
+    """``working (30 kPa): phi ...`` or ``working: the envelope ends at ... (limit point)``."""
+    if w is None:
+        return ""
+    if limited_by is None:
+        return (f"working ({w.pressure_kpa:.3g} kPa, {w.input_volume_ml:.3g} mL): phi "
+                f"{w.phi_deg:.2f} deg")
+    return (f"working pressure {spec.working_pressure:g} kPa beyond the envelope: it ends at "
+            f"{w.pressure_kpa:.3g} kPa, {w.input_volume_ml:.3g} mL ({limited_by}), phi "
+            f"{w.phi_deg:.2f} deg there")
+
+
+PLATE_LABEL = "plate model (the paper's Eq. 2-5)"
+
+
+def plate_block(plate) -> dict[str, Any]:
+    """The plate model's labelled JSON block: its tiers' keys as 0.1.x had them
+    (``phi_deg_thin``, ``phi_deg_composite``, ...), the misfit profile named, and per tier
+    ``valid`` and the reasons (``tiers``)."""
+    d = plate.to_dict()
+    for k in ("R", "R_in", "rin", "h_s", "h_f", "h_c", "theta", "nu", "strain", "E_f", "E_s"):
+        d.pop(k, None)
+    return {"label": PLATE_LABEL, **d}
+
+
+def plate_line(plate) -> str:
+    """``plate model (...; misfit: simulated): composite phi 5.46 deg ...; thin film: not
+    applicable (...)`` -- every tier computed, a number only where the tier is valid."""
+    parts = []
+    for tier in plate.tiers_computed():
+        name = "thin film" if tier == "thin" else tier
+        if plate.valid(tier):
+            parts.append(f"{name} phi {getattr(plate, f'phi_deg_{tier}'):.2f} deg, dome height "
+                         f"{getattr(plate, f'dome_height_mm_{tier}'):.2f} mm, cavity "
+                         f"{getattr(plate, f'cavity_volume_ml_{tier}'):.2f} mL")
+        else:
+            parts.append(f"{name} not applicable: {plate.invalid[tier][0]}")
+    return f"{PLATE_LABEL}, misfit {plate.profile}: " + "; ".join(parts)
+
+
+def plate_prediction(spec, *, as_built=None, tiers: tuple[str, ...] = ()):
+    """The plate model of ``spec``; a simulated misfit is read from ``as_built``'s own run
+    (its 4 mL step) where there is one, so one FE run serves both."""
+    from moldgen.model import predict_profile
+    from moldgen.profiles import profile_for_spec, resolved_profile_name
+
+    if resolved_profile_name(spec) == "simulated" and as_built is not None \
+            and as_built.run is not None:
+        step = as_built.run.step_at(input_volume_ml=as_built.reference.input_volume_ml)
+        profile = profile_for_spec(spec, sim=as_built.run, step=step)
+    else:
+        profile = profile_for_spec(spec)
+    return predict_profile(spec, profile, tiers=tiers)
+
+
+def predict(spec, *, material=None, tiers: tuple[str, ...] = (), progress=None,
+            verify: bool = True) -> DesignPrediction:
+    """The as-built prediction of ``spec`` (the module docstring), with the plate block.
+
+    ``material``: the silicone (a name or a material.toml; default the best stable fit);
+    ``tiers``: extra plate tiers ("large", "fe"); ``verify=False`` skips the FE (no headline).
+    """
+    if not verify:
+        from moldgen.profiles import resolved_profile_name
+
+        skipped = "--no-verify: the section FE of the moulds as built was not run"
+        if resolved_profile_name(spec) == "simulated":   # no FE: the plate gets the paper's DIC
+            import dataclasses
+
+            plate = plate_prediction(dataclasses.replace(spec, profile="calibrated",
+                                                         name=spec.name), tiers=tiers)
+        else:
+            plate = plate_prediction(spec, tiers=tiers)
+        return DesignPrediction(spec=spec, plate=plate, skipped=skipped)
+    from moldgen.simulate.verdict import as_built as verdict
+
+    ab = verdict(spec, material=material, progress=progress)
+    return DesignPrediction(spec=spec, plate=plate_prediction(spec, as_built=ab, tiers=tiers),
+                            as_built=ab)
