@@ -214,24 +214,17 @@ def plate_prediction(spec, *, as_built=None, tiers: tuple[str, ...] = ()):
 
 
 def predict(spec, *, material=None, tiers: tuple[str, ...] = (), progress=None,
-            verify: bool = True) -> DesignPrediction:
+            verify: bool = True, skipped: str | None = None) -> DesignPrediction:
     """The as-built prediction of ``spec`` (the module docstring), with the plate block.
 
     ``material``: the silicone (a name or a material.toml; default the best stable fit);
-    ``tiers``: extra plate tiers ("large", "fe"); ``verify=False`` skips the FE (no headline).
+    ``tiers``: extra plate tiers ("large", "fe"); ``verify=False`` skips the FE (no headline;
+    ``skipped`` says why; ``profile = "auto"`` is then the paper's DIC calibration).
     """
     if not verify:
-        from moldgen.profiles import resolved_profile_name
-
-        skipped = "--no-verify: the section FE of the moulds as built was not run"
-        if resolved_profile_name(spec) == "simulated":   # no FE: the plate gets the paper's DIC
-            import dataclasses
-
-            plate = plate_prediction(dataclasses.replace(spec, profile="calibrated",
-                                                         name=spec.name), tiers=tiers)
-        else:
-            plate = plate_prediction(spec, tiers=tiers)
-        return DesignPrediction(spec=spec, plate=plate, skipped=skipped)
+        return DesignPrediction(spec=spec, plate=plate_prediction(spec, tiers=tiers),
+                                skipped=skipped or "--no-verify: the section FE of the moulds "
+                                                   "as built was not run")
     from moldgen.simulate.verdict import as_built as verdict
 
     ab = verdict(spec, material=material, progress=progress)

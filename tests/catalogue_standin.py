@@ -60,15 +60,19 @@ def build_design(spec, options: BuildOptions | None = None, *, out=None):
                               "volume_mm3": 1000.0 + i, "bbox_mm": [1, 1, 1],
                               "sha256": hashlib.sha256(data).hexdigest()}
     phi = 10.0 + 2.0 * spec.theta + 5 * spec.rin
-    prediction = {"phi_deg_thin": phi, "phi_deg_composite": 0.9 * phi,
-                  "dome_height_mm": spec.R / 5, "cavity_volume_ml": spec.R / 2 + spec.theta,
-                  "r_mm": [spec.R * k / 10 for k in range(11)],
-                  "u_z_mm": [spec.R / 5 * (1 - (k / 10) ** 2) for k in range(11)]}
+    plate = {"phi_deg_thin": phi, "phi_deg_composite": 0.9 * phi,
+             "tiers": {"thin": {"valid": True, "reasons": []},
+                       "composite": {"valid": True, "reasons": []}},
+             "r_mm": [spec.R * k / 10 for k in range(11)],
+             "u_z_mm": [spec.R / 5 * (1 - (k / 10) ** 2) for k in range(11)]}
+    # the report's shape: the as-built headline and the plate block (moldgen.prediction)
+    prediction = {"phi_deg": 0.3 * phi, "dome_height_mm": spec.R / 5,
+                  "cavity_volume_ml": spec.R / 2 + spec.theta, "plate": plate}
     preview = None
     if options.preview:
         from moldgen import preview as pv
 
-        pictures = pv.preview_files(spec, prediction=prediction)
+        pictures = pv.preview_files(spec, prediction=plate)
         files.update(pictures)
         preview = dict(zip(("layout", "profile"), pictures))
     for name, data in files.items():

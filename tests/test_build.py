@@ -51,9 +51,28 @@ def test_files_and_report(gripper_build):
                             "core_radius_mm"}
         assert abs(rep["parts"][key]["cast_volume_rel_err"]) < VOLUME_RTOL
     assert rep["parts"]["assistor"]["count"] == 3
+    pred = rep["prediction"]
+    for key in ("phi_deg", "dome_height_mm", "cavity_volume_ml"):   # the moulds as built
+        assert isinstance(pred[key], float)
+    assert pred["phi_deg"] == {p["label"]: p for p in rep["as_built"]["points"]}["4 mL"]["phi_deg"]
     for key in ("phi_deg", "phi_deg_thin", "phi_deg_composite", "dome_height_mm",
-                "cavity_volume_ml"):
-        assert isinstance(rep["prediction"][key], float)
+                "cavity_volume_ml"):                                   # the plate block
+        assert isinstance(pred["plate"][key], float)
+    # every STL's header and the 3MF's metadata carry the as-built headline
+    import re
+    import zipfile
+
+    for part in rep["parts"].values():
+        head = (out / part["file"]).read_bytes()[:80].decode("ascii")
+        phi, cav = re.search(r"phi (-?[0-9.]+) deg, cavity (-?[0-9.]+) mL", head).groups()
+        assert float(phi) == pytest.approx(pred["phi_deg"], abs=0.005)
+        assert float(cav) == pytest.approx(pred["cavity_volume_ml"], abs=0.005)
+    with zipfile.ZipFile(out / rep["3mf"]["file"]) as z:
+        xml = z.read("3D/3dmodel.model").decode()
+    meta = dict(re.findall(r'<metadata name="moldgen:([a-z_]+)">([^<]*)</metadata>', xml))
+    assert float(meta["phi_deg"]) == pytest.approx(pred["phi_deg"], abs=1e-4)
+    assert float(meta["cavity_volume_ml"]) == pytest.approx(pred["cavity_volume_ml"], abs=1e-4)
+    assert meta["condition"] == "4 mL"
     for key in ("r_start_mm", "r_end_mm", "pitch_mm", "width_mm", "height_start_mm",
                 "height_end_mm", "volume_ml", "turns"):
         assert key in rep["channel"]
@@ -274,14 +293,14 @@ def test_one_layout_and_one_prediction_per_build(tmp_path, monkeypatch):
 
     monkeypatch.setattr(layout, "layout_from_spec", counted("layout", layout.layout_from_spec))
     spec = DesignSpec(R=30.0, rin=0.5)
-    real_predict = moldgen.model.predict
+    real_predict = moldgen.model.predict_profile
 
-    def predict(s, *a, **k):  # the design's own; the casting sheet's h_f sensitivity is apart
+    def predict(s, *a, **k):  # the plate model of the design's one prediction
         if s == spec:
             calls["predict"] += 1
         return real_predict(s, *a, **k)
 
-    monkeypatch.setattr(moldgen.model, "predict", predict)
+    monkeypatch.setattr(moldgen.model, "predict_profile", predict)
     monkeypatch.chdir(tmp_path)
     res = B.build_design(spec, plate=True, preview=True, verify=False)
     assert calls == {"layout": 1, "predict": 1}

@@ -10,7 +10,6 @@ import pytest
 
 from moldgen import catalogue as cat
 from moldgen import preview as pv
-from moldgen.model import predict
 
 from test_catalogue import _env, _kill9_scenario
 
@@ -28,11 +27,22 @@ def test_real_build_rows_previews_and_skip(tmp_path, monkeypatch):
     assert "turn" in by_r[28.0]["error"]
     row = by_r[38.0]
     spec = cat.expand(cat.parse_grid({"theta": "-1.5", "rin": "0.5", "R": "38", **FAST}))[0].spec
-    p = predict(spec)
-    assert row["phi_thin_deg"] == pytest.approx(p.phi_deg_thin)
-    assert row["phi_composite_deg"] == pytest.approx(p.phi_deg_composite)
-    assert row["cavity_volume_ml"] == pytest.approx(p.cavity_volume_ml)
     report = json.loads((root / row["id"] / "report.json").read_text())
+    # the first result columns are the moulds as built (the report's prediction); the plate
+    # tiers are empty where invalid (the thin-film tier with the default sheet)
+    assert list(cat.RESULT_COLUMNS[:2]) == ["as_built_phi_4ml_deg", "as_built_phi_working_deg"]
+    assert row["as_built_phi_4ml_deg"] == pytest.approx(report["prediction"]["phi_deg"])
+    assert row["cavity_volume_ml"] == pytest.approx(report["prediction"]["cavity_volume_ml"])
+    plate = report["prediction"]["plate"]
+    assert plate["tiers"]["thin"]["valid"] is False and row["phi_thin_deg"] is None
+    assert row["phi_composite_deg"] == (pytest.approx(plate["phi_deg_composite"])
+                                        if plate["tiers"]["composite"]["valid"] else None)
+    # against the plate model computed on its own from the as-built run's 4 mL step
+    from moldgen.prediction import plate_prediction
+    from moldgen.simulate.verdict import as_built
+
+    p = plate_prediction(spec, as_built=as_built(spec))
+    assert plate["phi_deg_composite"] == pytest.approx(p.phi_deg_composite, rel=1e-9)
     assert row["channel_volume_ml"] == pytest.approx(report["channel"]["volume_ml"])
     assert row["silicone_mass_g"] == pytest.approx(report["silicone"]["total"]["mass_g"])
     assert row["triangles"] == sum(p["triangles"] for p in report["parts"].values()) > 0

@@ -22,10 +22,15 @@ def test_acceptance_annulus(tmp_path):
     for suffix in ("-top_mould.stl", "-bottom_mould.stl", "-assistor.stl", ".3mf"):
         assert any(n.endswith(suffix) for n in names), (suffix, names)
     assert "report.json" in names
-    assert "phi" in res.output and "cavity" in res.output and "mL" in res.output
+    assert "plate model" in res.output and "channel" in res.output and "mL" in res.output
     assert "silicone" in res.output and " g" in res.output
     rep = json.loads((out / "report.json").read_text())
-    assert "thin film" in res.output and f"{rep['prediction']['phi_deg_thin']:.2f}" in res.output
+    # --no-verify: no as-built headline, and the plate tiers outside their validity show no
+    # number (the thin-film tier with the sheet)
+    assert res.output.startswith("predicted (as built): not run (--no-verify")
+    plate = rep["prediction"]["plate"]
+    assert "thin film not applicable" in res.output
+    assert f"{plate['phi_deg_thin']:.2f}" not in res.output
     again = run("--theta", "-1.5", "--rin", "0.5", "--out", str(out))
     assert again.exit_code == 0 and "up to date" in again.output
 
@@ -49,9 +54,32 @@ def test_templates_dome_as_annotated(tmp_path, args, name, monkeypatch):
     assert ab["convex_face"] == "top"
     assert [p["label"] for p in ab["points"]] == ["4 mL", "working"]
     assert all(p["phi_deg"] > 0 for p in ab["points"])
-    assert not any("OPPOSITE" in w or "do not dome as annotated" in w for w in rep["warnings"])
+    assert not any("OPPOSITE" in w or "dome the other way" in w for w in rep["warnings"])
     assert rep["construction"]["strain_limiter"] == "paper"
-    assert "as built (section FE): top face convex" in res.output
+    # one prediction: the first line of the summary, report.json's prediction, every STL
+    # header and the 3MF's metadata are the as-built phi at 4 mL
+    phi = {p["label"]: p for p in ab["points"]}["4 mL"]["phi_deg"]
+    assert rep["prediction"]["phi_deg"] == phi
+    first = res.output.splitlines()[0]
+    assert first.startswith(f"predicted phi (as built): {phi:.2f} deg at 4 mL")
+    import re
+    import zipfile
+
+    for part in rep["parts"].values():
+        head = (out / part["file"]).read_bytes()[:80].decode("ascii")
+        assert abs(float(re.search(r"phi (-?[0-9.]+) deg", head).group(1)) - phi) <= 0.005
+    with zipfile.ZipFile(out / rep["3mf"]["file"]) as z:
+        xml = z.read("3D/3dmodel.model").decode()
+    assert abs(float(re.search(r'name="moldgen:phi_deg">([^<]+)<', xml).group(1)) - phi) <= 1e-4
+    # no angle above 360 deg and no number of an invalid plate tier anywhere in the summary
+    # or the casting sheet
+    sheet = (out / rep["casting"]["file"]).read_text()
+    for text in (res.output, sheet):
+        assert all(abs(float(x)) <= 360 for x in re.findall(r"phi (-?[0-9.]+) deg", text))
+        for tier, v in rep["prediction"]["plate"]["tiers"].items():
+            if not v["valid"]:
+                assert f"{rep['prediction']['plate'][f'phi_deg_{tier}']:.2f}" not in text
+    assert f"phi = {phi:.2f} deg at h_f" in sheet
 
 
 @pytest.mark.parametrize("args, param", [
@@ -119,5 +147,6 @@ def test_paper_construction_domes_the_other_way_and_says_so(tmp_path):
     assert rep["construction"]["sheet"] is None
     ab = rep["as_built"]
     assert ab["convex_face"] == "bottom" and all(p["phi_deg"] < 0 for p in ab["points"])
-    assert any("OPPOSITE" in w for w in rep["warnings"])
-    assert any("do not dome as annotated" in w for w in rep["warnings"])
+    assert any("OPPOSITE" in w for w in rep["prediction"]["plate"]["warnings"])
+    assert any("dome the other way" in w for w in rep["warnings"])
+    assert rep["prediction"]["phi_deg"] < 0 and rep["prediction"]["convex_face"] == "bottom"

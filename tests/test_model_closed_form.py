@@ -325,5 +325,7 @@ def test_volume_is_integral_of_profile():
 
 
 def test_large_slope_warning():
-    p = predict(DesignSpec(profile="uniform", strain=0.5))
+    # the reported tier valid (no sheet, below the bifurcation) but past ~20 deg of slope
+    p = predict(DesignSpec(profile="uniform", strain=0.4, strain_limiter="none", model="thin"))
+    assert p.valid("thin") and p.phi_deg_thin > 20
     assert any("small-deflection" in w for w in p.warnings)

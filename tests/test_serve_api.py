@@ -97,7 +97,7 @@ def test_schema_lists_every_spec_field_as_the_cli_does(client):
             assert f["unit"] == rng.unit
         if fld.name == "profile":
             assert f["choices"] == list(SERVED_PROFILES)
-            assert set(SERVED_PROFILES) < set(PROFILE_NAMES)
+            assert set(SERVED_PROFILES) <= set(PROFILE_NAMES)   # FILE.csv is not served
         else:
             assert f["choices"] == (list(md["choices"]) if md.get("choices") else None)
     assert set(data["templates"]) == {"swimmer", "adhesion", "gripper"}
@@ -114,7 +114,14 @@ def test_predict_is_the_cli_json_object(client, args, body):
     assert res.returncode == 0, res.stderr
     r = client.post("/api/predict", json=body)
     assert r.status_code == 200
-    assert r.json() == json.loads(res.stdout)
+
+    def untimed(d):
+        if isinstance(d, dict):
+            return {k: untimed(v) for k, v in d.items() if k != "elapsed_s"}
+        return [untimed(v) for v in d] if isinstance(d, list) else d
+
+    assert untimed(r.json()) == untimed(json.loads(res.stdout))
+    assert r.json()["phi_deg"] == r.json()["as_built"]["points"][0]["phi_deg"]
 
 
 @pytest.mark.parametrize("cli_args,body,param", [
@@ -144,7 +151,6 @@ def test_query_spec_errors_name_the_parameter(client):
 
 @pytest.mark.parametrize("body,param", [
     ({"profile": "/etc/passwd.csv"}, "--profile"),   # the CLI would read the file
-    ({"profile": "simulated"}, "--profile"),         # the CLI would run the FE
     ({"name": "../../evil"}, "--name"),              # the build names files after it
     ({"name": "a/b"}, "--name"),
     ({"bogus": 1}, "bogus"),
@@ -255,7 +261,7 @@ def test_build_zip_is_what_moldgen_build_writes(client, tmp_path, tmp_builds):
 
 def test_build_options_are_the_build_flags(client, tmp_path):
     out = tmp_path / "cli"
-    res = CliRunner().invoke(main, ["build", "--no-verify", "--theta", "1.5", "--parts", "top", "--format",
+    res = CliRunner().invoke(main, ["build", "--theta", "1.5", "--parts", "top", "--format",
                                     "stl", "--preview", "--out", str(out)])
     assert res.exit_code == 0, res.output
     r = client.post("/api/build", json={"theta": 1.5, "parts": "top", "formats": ["stl"],

@@ -20,7 +20,7 @@ pytest.importorskip("starlette", reason="the test extra has it: pip install -e '
 pytest.importorskip("uvicorn", reason="the test extra has it: pip install -e '.[test]'")
 
 from moldgen import build
-from moldgen.model import predict
+from moldgen.prediction import predict
 from moldgen.spec import load_template, spec_from_mapping
 from serve_server import running_server  # noqa: E402  (tests/ is on sys.path)
 
@@ -33,10 +33,27 @@ def _post(base: str, path: str, body: dict) -> tuple[int, bytes]:
         return r.status, r.read()
 
 
+#: Distinct designs among the predict requests: each prediction is the moulds as built (a
+#: section FE run, ~0.5 s), so the expected answers are computed once per design and the
+#: requests repeat them (the server then answers from the simulation cache, as a user's page
+#: does on a second look).
+DISTINCT_PREDICTS = 12
+
+
 def _predict_bodies(n: int) -> list[dict]:
-    """Distinct designs: theta over (-3, 3), four cut-out ratios, two radii."""
-    return [{"theta": round(-3 + 6 * i / max(n - 1, 1), 6), "rin": 0.2 * (i % 4),
+    """Designs: theta over (-3, 3), four cut-out ratios, two radii, repeated."""
+    k = DISTINCT_PREDICTS
+    return [{"theta": round(-3 + 6 * (i % k) / max(k - 1, 1), 6), "rin": 0.2 * (i % 4),
              "R": 30.0 + 8.0 * (i % 2)} for i in range(n)]
+
+
+def _untimed(d):
+    """A prediction's JSON without its timings (the verdict's elapsed_s)."""
+    if isinstance(d, dict):
+        return {k: _untimed(v) for k, v in d.items() if k != "elapsed_s"}
+    if isinstance(d, list):
+        return [_untimed(v) for v in d]
+    return d
 
 
 def _build_bodies(n: int) -> list[dict]:
@@ -47,8 +64,14 @@ def _build_bodies(n: int) -> list[dict]:
 def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
     predicts = _predict_bodies(n_predict)
     builds = _build_bodies(n_build)
-    expected_p = [json.loads(json.dumps(predict(spec_from_mapping(b)).to_dict()))
-                  for b in predicts]
+    from moldgen.cli.predict import _json
+
+    memo: dict[str, dict] = {}
+    for b in predicts:
+        key = json.dumps(b, sort_keys=True)
+        if key not in memo:
+            memo[key] = _untimed(json.loads(json.dumps(_json(predict(spec_from_mapping(b))))))
+    expected_p = [memo[json.dumps(b, sort_keys=True)] for b in predicts]
     expected_b = []
     for b in builds:
         spec = load_template("gripper", theta=b["theta"])
@@ -69,9 +92,10 @@ def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
     for kind, i, status, data in answers:
         assert status == 200, (kind, i)
         if kind == "predict":
-            got = json.loads(data)
+            got = _untimed(json.loads(data))
             assert got == expected_p[i], f"predict {i}: answer of another request?"
-            assert got["theta"] == predicts[i]["theta"] and got["rin"] == predicts[i]["rin"]
+            assert got["spec"]["theta"] == predicts[i]["theta"]
+            assert got["spec"]["rin"] == predicts[i]["rin"]
         else:
             with zipfile.ZipFile(io.BytesIO(data)) as zf:
                 files = {n.split("/", 1)[1]: zf.read(n) for n in zf.namelist()}
@@ -81,8 +105,8 @@ def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
     assert list(tmp.iterdir()) == []  # nor anything else once the server has stopped
 
 
-def test_load_200_predict_10_build_8_at_once(tmp_path):
-    _load(tmp_path, n_predict=200, n_build=10, workers=8)
+def test_load_96_predict_6_build_8_at_once(tmp_path):
+    _load(tmp_path, n_predict=96, n_build=6, workers=8)
 
 
 def test_raw_traversal_paths_are_404(tmp_path):

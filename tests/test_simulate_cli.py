@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -87,8 +88,8 @@ def test_predict_with_simulated_profile():
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout.strip().splitlines()[-1])
-    assert data["profile"] == "simulated"
-    assert data["phi_deg"] == data["phi_deg"]  # finite
+    assert data["plate"]["profile"] == "simulated"
+    assert math.isfinite(data["plate"]["phi_deg"]) and math.isfinite(data["phi_deg"])
 
 
 def _last_json(res):

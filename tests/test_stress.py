@@ -323,8 +323,11 @@ def check_design(kw: dict) -> dict:
         if not abs(ch_err) < VOLUME_RTOL:
             problems.append(f"channel volume rel err {ch_err:.3g}")
         pred = rep["prediction"]
-        if not all(math.isfinite(pred[k]) for k in ("phi_deg", "dome_height_mm",
-                                                     "cavity_volume_ml")):
+        heads = [pred[k] for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml")]
+        plate = [pred["plate"][k] for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml")]
+        if rep["as_built"].get("skipped"):   # --no-verify: no headline, the plate block only
+            heads = [0.0 if v is None else v for v in heads]
+        if not all(v is not None and math.isfinite(v) for v in (*heads, *plate)):
             problems.append(f"non-finite prediction {pred}")
         rec.update(triangles={k: v["triangles"] for k, v in rep["parts"].items()},
                    channel_rel_err=ch_err,

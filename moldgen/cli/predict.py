@@ -64,6 +64,8 @@ def _table(d) -> str:
     lines = [_head(d.spec), ""]
     if d.as_built is not None:
         lines += as_built_table(d)
+    else:
+        lines.append(f"as built: not run ({d.skipped})")
     lines.append("")
     lines += plate_lines(d.plate)
     return "\n".join(lines)
@@ -78,16 +80,24 @@ def _json(d) -> dict:
                "plate model beside it.")
 @design_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--by", "by", type=click.Choice(["as-built", "plate"]), default="as-built",
+              help="as-built: the moulds as built (section FE) with the plate model beside it; "
+                   "plate: the paper's plate model only, no FE (no as-built headline) "
+                   "[as-built].")
 @click.option("--profile-out", "profile_out", type=click.Path(dir_okay=False), default=None,
               help="Write the plate model's u_z(r) (both linear tiers) to this CSV file.")
 @material_option
-def predict(as_json: bool, profile_out: str | None, material: str, **kwargs) -> None:
+def predict(as_json: bool, by: str, profile_out: str | None, material: str, **kwargs) -> None:
     from moldgen.prediction import predict as run
-    from moldgen.simulate.material import load_material
 
     spec = spec_from_options(kwargs)
-    load_material(material)    # a bad name or file: one line, before the FE
-    d = run(spec, material=material)
+    if by == "plate":
+        d = run(spec, verify=False, skipped="--by plate: the paper's plate model only")
+    else:
+        from moldgen.simulate.material import load_material
+
+        load_material(material)    # a bad name or file: one line, before the FE
+        d = run(spec, material=material)
     if as_json:
         click.echo(json.dumps(_json(d), allow_nan=False))
     else:
