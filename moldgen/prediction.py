@@ -95,17 +95,12 @@ class DesignPrediction:
 
     # --- lines ---------------------------------------------------------------------------
     def headline_line(self) -> str:
-        """The first line a user reads: phi, height and cavity at 4 mL, then the working point."""
-        if self.as_built is None:
-            return f"predicted (as built): not run ({self.skipped})"
-        h, w = self.headline, self.working
-        return (f"predicted phi (as built): {h.phi_deg:.2f} deg at {h.input_volume_ml:g} mL "
-                f"({h.pressure_kpa:.3g} kPa); dome height {h.dome_height_mm:.2f} mm, cavity "
-                f"{h.cavity_volume_ml:.2f} mL; {working_phrase(self.spec, w, self.working_limited_by)}")
+        """The first line a user reads (:func:`headline_text`)."""
+        return headline_text(self.to_dict(with_as_built=False))
 
     def plate_line(self) -> str:
-        """The plate model's one labelled line (no number from a tier outside its validity)."""
-        return plate_line(self.plate)
+        """The plate model's one labelled line (:func:`plate_text`)."""
+        return plate_text(plate_block(self.plate))
 
     # --- the part files' annotation -----------------------------------------------------
     def stl_header(self) -> str:
@@ -158,16 +153,27 @@ class DesignPrediction:
                 for k, v in d.items()}
 
 
-def working_phrase(spec, w, limited_by: str | None) -> str:
-    """``working (30 kPa): phi ...`` or ``working: the envelope ends at ... (limit point)``."""
-    if w is None:
-        return ""
-    if limited_by is None:
-        return (f"working ({w.pressure_kpa:.3g} kPa, {w.input_volume_ml:.3g} mL): phi "
-                f"{w.phi_deg:.2f} deg")
-    return (f"working pressure {spec.working_pressure:g} kPa beyond the envelope: it ends at "
-            f"{w.pressure_kpa:.3g} kPa, {w.input_volume_ml:.3g} mL ({limited_by}), phi "
-            f"{w.phi_deg:.2f} deg there")
+def working_text(w: dict) -> str:
+    """``working (30 kPa, 20 mL): phi ...`` or where the envelope ends first (a prediction's
+    ``working`` object)."""
+    if w.get("reached"):
+        return (f"working ({w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL): phi "
+                f"{w['phi_deg']:.2f} deg")
+    return (f"working pressure {w['working_pressure_kpa']:g} kPa beyond the envelope: it ends "
+            f"at {w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL ({w['limited_by']}), "
+            f"phi {w['phi_deg']:.2f} deg there")
+
+
+def headline_text(d: dict) -> str:
+    """The headline of a prediction's JSON (:meth:`DesignPrediction.to_dict`, report.json's
+    ``prediction``): phi, height and cavity at 4 mL, the working point, the convex face."""
+    if d.get("phi_deg") is None:
+        return f"predicted (as built): not run ({d.get('skipped') or 'no verdict'})"
+    c = d["condition"]
+    return (f"predicted phi (as built): {d['phi_deg']:.2f} deg at {c['label']} "
+            f"({c['pressure_kpa']:.3g} kPa); dome height {d['dome_height_mm']:.2f} mm, cavity "
+            f"{d['cavity_volume_ml']:.2f} mL; {working_text(d['working'])}; "
+            f"{d['convex_face']} face convex")
 
 
 PLATE_LABEL = "plate model (the paper's Eq. 2-5)"
@@ -183,19 +189,20 @@ def plate_block(plate) -> dict[str, Any]:
     return {"label": PLATE_LABEL, **d}
 
 
-def plate_line(plate) -> str:
-    """``plate model (...; misfit: simulated): composite phi 5.46 deg ...; thin film: not
-    applicable (...)`` -- every tier computed, a number only where the tier is valid."""
+def plate_text(plate: dict) -> str:
+    """``plate model (...), misfit simulated: composite phi 5.46 deg ...; thin film not
+    applicable (...)`` of a plate block (:func:`plate_block`): every tier computed, a number
+    only where the tier is valid."""
     parts = []
-    for tier in plate.tiers_computed():
+    for tier, v in (plate.get("tiers") or {}).items():
         name = "thin film" if tier == "thin" else tier
-        if plate.valid(tier):
-            parts.append(f"{name} phi {getattr(plate, f'phi_deg_{tier}'):.2f} deg, dome height "
-                         f"{getattr(plate, f'dome_height_mm_{tier}'):.2f} mm, cavity "
-                         f"{getattr(plate, f'cavity_volume_ml_{tier}'):.2f} mL")
+        if v["valid"]:
+            parts.append(f"{name} phi {plate[f'phi_deg_{tier}']:.2f} deg, dome height "
+                         f"{plate[f'dome_height_mm_{tier}']:.2f} mm, cavity "
+                         f"{plate[f'cavity_volume_ml_{tier}']:.2f} mL")
         else:
-            parts.append(f"{name} not applicable: {plate.invalid[tier][0]}")
-    return f"{PLATE_LABEL}, misfit {plate.profile}: " + "; ".join(parts)
+            parts.append(f"{name} not applicable ({v['reasons'][0]})")
+    return f"{plate.get('label', PLATE_LABEL)}, misfit {plate.get('profile')}: " + "; ".join(parts)
 
 
 def plate_prediction(spec, *, as_built=None, tiers: tuple[str, ...] = ()):

@@ -71,42 +71,16 @@ def run_build(spec, options, out: str | None = None) -> None:
 
 def prediction_lines(pred: dict) -> list[str]:
     """The build summary's prediction: the as-built headline first (report ``prediction``),
-    then the plate model's one labelled line (no number from a tier outside its validity)."""
+    then the plate model's one labelled line, with its own warnings where it shows a number."""
     if not pred:
         return []
-    if pred.get("phi_deg") is None:
-        lines = [f"predicted (as built): not run ({pred.get('skipped') or 'no verdict'})"]
-    else:
-        c, w = pred["condition"], pred["working"]
-        if w.get("reached"):
-            work = (f"working ({w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL): "
-                    f"phi {w['phi_deg']:.2f} deg")
-        else:
-            work = (f"working pressure {w['working_pressure_kpa']:g} kPa beyond the envelope: "
-                    f"it ends at {w['pressure_kpa']:.3g} kPa, {w['input_volume_ml']:.3g} mL "
-                    f"({w['limited_by']}), phi {w['phi_deg']:.2f} deg there")
-        lines = [f"predicted phi (as built): {pred['phi_deg']:.2f} deg at {c['label']} "
-                 f"({c['pressure_kpa']:.3g} kPa); dome height {pred['dome_height_mm']:.2f} mm, "
-                 f"cavity {pred['cavity_volume_ml']:.2f} mL; {work}; "
-                 f"{pred['convex_face']} face convex"]
-    lines.append(plate_summary(pred.get("plate") or {}))
+    from moldgen.prediction import headline_text, plate_text
+
+    plate = pred.get("plate") or {}
+    lines = [headline_text(pred), "  " + plate_text(plate)]
+    if any(v["valid"] for v in (plate.get("tiers") or {}).values()):
+        lines += [f"    warning (plate model): {w}" for w in plate.get("warnings") or ()]
     return lines
-
-
-def plate_summary(plate: dict) -> str:
-    """One labelled line of the report's ``plate`` block."""
-    parts = []
-    for tier, v in (plate.get("tiers") or {}).items():
-        name = "thin film" if tier == "thin" else tier
-        if v["valid"]:
-            parts.append(f"{name} phi {plate[f'phi_deg_{tier}']:.2f} deg")
-        else:
-            parts.append(f"{name} not applicable ({v['reasons'][0]})")
-    line = f"  {plate.get('label', 'plate model')}, misfit {plate.get('profile')}: " \
-        + "; ".join(parts)
-    notes = [f"\n    warning (plate model): {w}" for w in plate.get("warnings") or ()
-             if any(v["valid"] for v in (plate.get("tiers") or {}).values())]
-    return line + "".join(notes)
 
 
 def summary(report: dict, out_dir: Path) -> str:

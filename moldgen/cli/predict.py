@@ -19,7 +19,7 @@ def _head(s) -> str:
 
 def as_built_table(d) -> list[str]:
     """The as-built block of ``moldgen predict``: both points side by side."""
-    from moldgen.prediction import working_phrase
+    from moldgen.prediction import working_text
 
     ab = d.as_built
     h, w = d.headline, d.working
@@ -34,7 +34,7 @@ def as_built_table(d) -> list[str]:
     for label, unit, a, b, fmt in rows:
         lines.append(f"{label:22s}{unit:>6s}{fmt.format(a):>14s}{fmt.format(b):>16s}")
     lines.append("")
-    lines.append(working_phrase(d.spec, w, d.working_limited_by) + "; envelope to "
+    lines.append(working_text(d.to_dict(with_as_built=False)["working"]) + "; envelope to "
                  f"{ab.envelope.max_pressure_kpa:.3g} kPa / {ab.envelope.max_input_volume_ml:.3g} "
                  f"mL ({ab.envelope.limited_by})")
     lines += [f"warning: {x}" for x in d.warnings]
@@ -44,10 +44,11 @@ def as_built_table(d) -> list[str]:
 def plate_lines(p) -> list[str]:
     """The plate model's labelled line, its own warnings beside it, and its device outputs
     (from its composite or large tier, shown only where that tier is valid)."""
-    from moldgen.prediction import plate_line
+    from moldgen.prediction import plate_block, plate_text
 
-    lines = [plate_line(p), f"  misfit: {p.profile} -- {p.profile_description}"]
-    lines += [f"  warning (plate model): {w}" for w in p.warnings]
+    lines = [plate_text(plate_block(p)), f"  misfit: {p.profile} -- {p.profile_description}"]
+    if any(p.valid(t) for t in p.tiers_computed()):   # warnings beside a number shown
+        lines += [f"  warning (plate model): {w}" for w in p.warnings]
     if p.adhesion is not None and p.valid(p.adhesion["tier"]):
         a = p.adhesion
         lines.append(f"  adhesion ({a['tier']} plate): holding force {a['adhesion_force_n']:.2f} N,"
