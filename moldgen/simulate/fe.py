@@ -152,7 +152,8 @@ class Membrane:
     first vertex, midpoint and second vertex."""
 
     def __init__(self, mesh, ub, nodes, stiffness: float, wrinkle_strain: float = 0.0,
-                 n_gauss: int = MEMBRANE_GAUSS_POINTS):
+                 n_gauss: int = MEMBRANE_GAUSS_POINTS, petals: int = 0,
+                 petal_radius: float | None = None):
         nodes = np.asarray(nodes, dtype=int)
         if nodes.ndim != 1 or len(nodes) < 2:
             raise ValueError("a membrane needs >= 2 nodes")
@@ -181,6 +182,30 @@ class Membrane:
         self.W = TWO_PI * self.Rq * self.G * w                         # 2 pi R dS weights
         self._rows = np.repeat(self.dofs, 6, axis=1).ravel()
         self._cols = np.tile(self.dofs, (1, 6)).ravel()
+        #: a petal sheet: ``petals`` radial petals beyond ``petal_radius`` (slits, with gores,
+        #: from the rim in to it): no hoop force there (a gore opens or closes); the harmonic
+        #: stability analysis keeps the hoop stiffness a petal has within itself
+        #: (moldgen.simulate.stability.petal_hoop_factor)
+        self.petals = int(petals) if petal_radius is not None else 0
+        self.petal_radius = None if petal_radius is None else float(petal_radius)
+        self._hoop = (np.ones_like(self.Rq) if petal_radius is None
+                      else np.where(self.Rq > petal_radius, 0.0, 1.0))
+
+    def law_s(self, e):
+        """(w, n, dn/de) of the meridional direction."""
+        return _tension_field(e, self.S, self.eps_c)
+
+    def law_t(self, e, harmonic: int = 0):
+        """(w, n, dn/de) of the hoop direction; in a petal zone the force is zero and the
+        stiffness that of harmonic ``harmonic`` (0: the axisymmetric state's, zero)."""
+        w, n, k = _tension_field(e, self.S, self.eps_c)
+        if self.petal_radius is None:
+            return w, n, k
+        from moldgen.simulate.stability import petal_hoop_factor
+
+        h = self._hoop
+        rho = petal_hoop_factor(harmonic, self.petals)
+        return w * h, n * h, k * h + (1.0 - h) * rho * self.S
 
     def _strains(self, u):
         un = u[self.dofs].reshape(-1, 3, 2).transpose(2, 1, 0)          # (2, 3, e)
@@ -195,8 +220,8 @@ class Membrane:
 
     def energy(self, u) -> float:
         _, _, es, et = self._strains(u)
-        ws = _tension_field(es, self.S, self.eps_c)[0]
-        wt = _tension_field(et, self.S, self.eps_c)[0]
+        ws = self.law_s(es)[0]
+        wt = self.law_t(et)[0]
         return float(np.sum(self.W * (ws + wt)))
 
     def terms(self, u, tangent: bool = True, n_geo=None, aux: list | None = None):
@@ -206,8 +231,8 @@ class Membrane:
         mixed-integration-point Newton, see :func:`newton`); ``aux`` collects (de_s/du, n_s,
         dn_s/de) for its update."""
         g, ng, es, et = self._strains(u)
-        _, ns, ks = _tension_field(es, self.S, self.eps_c)
-        _, nt, kt = _tension_field(et, self.S, self.eps_c)
+        _, ns, ks = self.law_s(es)
+        _, nt, kt = self.law_t(et)
         gh = g / ng                                                     # unit tangent
         # de_s/du (e, q, 3 nodes, 2 comps) and de_t/du
         ds = np.einsum("ceq,kq,eq->eqkc", gh, self.dN, 1.0 / self.G)
@@ -267,9 +292,12 @@ class Model:
             dofs.append(self.ub.nodal_dofs[1, [fix_uz_node]])
         self.D = np.unique(np.concatenate(dofs)) if dofs else np.array([], int)
         self.free = np.setdiff1d(np.arange(self.nu + self.np_), self.D)
-        #: the embedded sheet: ``membrane = (nodes, stiffness, wrinkle_strain)``
-        self.membrane = (Membrane(self.mesh, self.ub, *membrane) if membrane is not None
-                         else None)
+        #: the embedded sheet: ``membrane = (nodes, stiffness, wrinkle_strain[, petals,
+        #: petal_radius])``
+        self.membrane = (Membrane(self.mesh, self.ub, *membrane[:3],
+                                  petals=(membrane[3] if len(membrane) > 3 else 0),
+                                  petal_radius=(membrane[4] if len(membrane) > 4 else None))
+                         if membrane is not None else None)
         self.membrane_nodes = (np.asarray(membrane[0], dtype=int) if membrane is not None
                                else np.zeros(0, int))
 

@@ -1,0 +1,421 @@
+"""Linearised stability of the axisymmetric state against circumferential harmonics.
+
+Semi-analytical (Fourier) prestressed eigen-analysis on the section mesh (Zienkiewicz & Taylor,
+*The Finite Element Method*, Vol. 2, the "semi-analytical" method; COMSOL's prestressed
+eigenfrequency per azimuthal mode, Abaqus CAXA, BOSOR5). A perturbation of harmonic n of the
+axisymmetric equilibrium (x, P) is
+
+    du = (a(R, Z) cos n Theta, b(R, Z) sin n Theta, c(R, Z) cos n Theta)   (u_r, u_theta, u_z),
+    dp = q(R, Z) cos n Theta,
+
+a, b, c on the same P2 triangles as the section FE (b: one more P2 field), q on its P1 pressure
+dofs. Its second variation of the total potential, integrated over Theta, is the quadratic form
+of K_n, symmetric, assembled from
+
+- the solid: dF : A : dF with the 3-D tangent A = dP/dF of the mixed u/p energy at the base
+  state (``Material.stress_tangent``, the general 3x3 path), dF = Grad du in the cylindrical
+  basis: the five components rr, rz, zr, zz, tt go with cos n Theta, the four r-Theta, z-Theta,
+  Theta-r, Theta-z with sin n Theta, and the two groups do not couple at an axisymmetric state;
+  plus 2 dp cof(F) : dF - dp^2 / K;
+- the follower pressure on the channel walls: -P d2V, V = -int z (cof F N)_z dA (Nanson; exact
+  for the closed channel surface), its second variation in harmonic form;
+- the sheet (:class:`moldgen.simulate.fe.Membrane`) as a 3-D membrane: C = [[a.a, a.b],
+  [a.b, b.b]] of its tangents a = dx/dS, b = dx/(R dTheta), energy sum_i w(sqrt(c_i) - 1) over
+  the principal values of C with the tension-field law w of each direction (the axisymmetric
+  model's law, which it reproduces exactly: at a base state C is diagonal); its shear modulus
+  on dC_st is the divided difference 2 (f'(c_s) - f'(c_t)) / (c_s - c_t), f(c) = w(sqrt(c) - 1)
+  -- S/2 for the taut sheet (an isotropic sheet without Poisson coupling), less when the hoop
+  has wrinkled (the relaxed energy of tension-field theory). A petal sheet (``Membrane.petal``)
+  is orthotropic: see :func:`petal_hoop_factor`.
+
+Axis (R = 0) conditions for a regular field: n = 0: a = b = 0; n = 1: c = 0 and a + b = 0 (b
+eliminated, b = -a); n >= 2: a = b = c = 0. Rigid modes: n = 1 carries the translation
+(a, b, c) = (1, -1, 0) and the tilt (Z, -Z, -R), zero modes of K_1 of the free, pressurised
+body: they are removed by fixing a and c at the outer bottom corner (statically determinate, so
+the spectrum of the rest is unchanged). The perturbation of n >= 1 leaves the channel volume
+unchanged (int cos n Theta = 0), so the syringe's volume control does not enter K_n.
+
+Stability: the u block of K_n is positive definite on the free dofs and the p block negative
+definite, so the state is stable against harmonic n iff K_n has exactly n_p negative
+eigenvalues (Sylvester: inertia(K) = inertia(K_pp) + inertia(Schur complement)). The count is
+read off one sparse LDL^T (SuperLU with a symmetric ordering and no pivoting: U's diagonal);
+the crossing is located by the lowest eigenvalue of the pencil (K_n, diag(I_u, 0)) (ARPACK,
+shift-invert) at the two states around it.
+
+Units: mm, kPa, mN. numpy/scipy (skfem through the model).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: the harmonics checked along a run
+HARMONICS = (1, 2, 3, 4)
+#: the cos group (rr, rz, zr, zz, tt) and the sin group (r-Theta, z-Theta, Theta-r, Theta-z) of
+#: dF, as (i, J) with r = 0, z = 1, theta = 2 (the section FE's order)
+COS_COMP = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
+SIN_COMP = ((0, 2), (1, 2), (2, 0), (2, 1))
+
+
+def petal_hoop_factor(n: int, petals: int) -> float:
+    """The fraction of the full sheet's hoop stiffness a petal sheet keeps for harmonic n:
+    each petal (angular width 2 pi / N, bonded to the silicone) follows the hoop strain
+    cos(n Theta) but its mean over the petal is free (the gore beside it opens or closes), so it
+    is strained by the deviation from that mean: 1 - sinc^2(n pi / N) of the mean square
+    (n < N), and 0 for n = 0 (the axisymmetric state: the petals' hoop force is zero)."""
+    if n == 0 or petals <= 0:
+        return 0.0 if n == 0 and petals > 0 else 1.0
+    x = n * math.pi / petals
+    return 1.0 - (math.sin(x) / x) ** 2
+
+
+class Harmonic:
+    """The harmonic tangents K_n of one :class:`moldgen.simulate.fe.Model` (any n).
+
+    Dofs: the model's (u_r, u_z) dofs, then one u_theta dof per u_r dof (``nu_t`` of them),
+    then the model's pressure dofs: ``n_dofs`` in all."""
+
+    def __init__(self, model):
+        self.model = m = model
+        ub = m.ub
+        nu = m.nu
+        rdofs = np.sort(np.concatenate([ub.nodal_dofs[0], ub.facet_dofs[0]]))
+        self.theta_of = -np.ones(nu, dtype=np.int64)
+        self.theta_of[rdofs] = nu + np.arange(len(rdofs))
+        self.nu_t = len(rdofs)
+        self.nu3 = nu + self.nu_t
+        self.n_dofs = self.nu3 + m.np_
+        # local dofs per element: 12 (r, z) of the model then 6 theta
+        ed = ub.element_dofs                                   # (12, e)
+        comp = np.array([0 if np.abs(np.asarray(b[0].view(np.ndarray))[0]).max() > 0 else 1
+                         for b in ub.basis])
+        self._comp = comp
+        rloc = np.flatnonzero(comp == 0)
+        self._edofs = np.vstack([ed, self.theta_of[ed[rloc]]])  # (18, e)
+        # scalar P2 values and gradients of the 6 local functions (from the r-dofs)
+        self._phi = np.array([np.asarray(ub.basis[j][0].view(np.ndarray))[0] for j in rloc])
+        self._dphi = np.array([ub.basis[j][0].grad[0] for j in rloc])   # (6, 2, e, q)
+        self._R = np.asarray(ub.global_coordinates().view(np.ndarray))[0]
+        self._scalar_of = np.array([list(rloc).index(j) if comp[j] == 0 else
+                                    list(rloc).index(j - 1) for j in range(12)])
+        k = self._edofs.shape[0]
+        self._rows = np.repeat(self._edofs, k, axis=0).ravel()
+        self._cols = np.tile(self._edofs, (k, 1)).ravel()
+        self._facets()
+        self._axis_and_rigid()
+
+    # --- strain-displacement of harmonic n ------------------------------------------------
+    def _B(self, n: int):
+        """(18, 5, e, q) cos-group and (18, 4, e, q) sin-group dF of the local dofs."""
+        phi, dphi, R = self._phi, self._dphi, self._R
+        ne, nq = R.shape
+        Bc = np.zeros((18, 5, ne, nq))
+        Bs = np.zeros((18, 4, ne, nq))
+        for j in range(12):
+            s = self._scalar_of[j]
+            if self._comp[j] == 0:        # u_r
+                Bc[j, 0], Bc[j, 1], Bc[j, 4] = dphi[s, 0], dphi[s, 1], phi[s] / R
+                Bs[j, 0] = -n * phi[s] / R
+            else:                         # u_z
+                Bc[j, 2], Bc[j, 3] = dphi[s, 0], dphi[s, 1]
+                Bs[j, 1] = -n * phi[s] / R
+        for s in range(6):                # u_theta
+            j = 12 + s
+            Bc[j, 4] = n * phi[s] / R
+            Bs[j, 0] = -phi[s] / R
+            Bs[j, 2], Bs[j, 3] = dphi[s, 0], dphi[s, 1]
+        return Bc, Bs
+
+    def _tangent3(self, x):
+        """The 3-D tangent A (3, 3, 3, 3, e, q) and cof (3, 3, e, q) at the base state; a model
+        with an eigenstrain (``model.tangent3``) supplies its own."""
+        m = self.model
+        if hasattr(m, "tangent3"):
+            return m.tangent3(x)
+        u, pr = m.split(x)
+        F = m._F(u)
+        pq = np.einsum("ieq,ie->eq", m._N, pr[m._ep])
+        _, A, _, cof = m.material.stress_tangent(F, m.c, pq)
+        return A, cof
+
+    # --- the channel walls ----------------------------------------------------------------
+    def _facets(self):
+        m = self.model
+        fc = m._fac
+        if fc is None:
+            self._fac = None
+            return
+        comp = np.array([0 if np.abs(fc["phi"][j, 0]).max() > 0 else 1 for j in range(12)])
+        rl = np.flatnonzero(comp == 0)
+        phi = fc["phi"][rl, 0]                       # (6, f, q)
+        dphi = fc["grad"][rl, 0]                     # (6, 2, f, q)
+        sc = np.array([list(rl).index(j) if comp[j] == 0 else list(rl).index(j - 1)
+                       for j in range(12)])
+        dofs = np.vstack([fc["dofs"], self.theta_of[fc["dofs"][rl]]])   # (18, f)
+        n = fc["n"]
+        # M (9, 9): (cof-bilinear X(A, B) N)_z = A_flat . M . B_flat, X_iJ = e_ijk e_JKL A_jK B_kL
+        eps = np.zeros((3, 3, 3))
+        for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+            eps[i, j, k], eps[i, k, j] = 1.0, -1.0
+        # in the (r, z, theta) order the orientation is that of (e_r, e_z, e_theta): it
+        # enters the cofactor squared, so either sign gives the same X
+        Nv = np.stack([n[0], n[1], np.zeros_like(n[0])])            # (3, f, q)
+        Mz = np.einsum("jk,JKL,Jfq->jKkLfq", eps[1], eps, Nv)       # i = z (index 1)
+        k = dofs.shape[0]
+        self._fac = dict(phi=phi, dphi=dphi, sc=sc, comp=comp, dofs=dofs, M=Mz,
+                         X=fc["X"], W=fc["W"] * fc["X"][0],
+                         rows=np.repeat(dofs, k, axis=0).ravel(),
+                         cols=np.tile(dofs, (k, 1)).ravel())
+
+    def _facet_dF(self, n: int):
+        """dx (18, 3, f, q) and dF (18, 3, 3, f, q) of the local dofs at the wall points, the
+        cos parts (index 0) and sin parts (index 1) stacked first: (2, 18, ...)."""
+        fa = self._fac
+        phi, dphi, R = fa["phi"], fa["dphi"], fa["X"][0]
+        shp = phi.shape[1:]
+        dx = np.zeros((2, 18, 3) + shp)
+        dF = np.zeros((2, 18, 3, 3) + shp)
+        for j in range(12):
+            s = fa["sc"][j]
+            c = fa["comp"][j]             # 0: u_r, 1: u_z
+            dx[0, j, c] = phi[s]
+            dF[0, j, c, 0], dF[0, j, c, 1] = dphi[s, 0], dphi[s, 1]
+            if c == 0:
+                dF[0, j, 2, 2] = phi[s] / R
+            dF[1, j, c, 2] = -n * phi[s] / R
+        for s in range(6):
+            j = 12 + s
+            dx[1, j, 2] = phi[s]
+            dF[0, j, 2, 2] = n * phi[s] / R
+            dF[1, j, 0, 2] = -phi[s] / R
+            dF[1, j, 2, 0], dF[1, j, 2, 1] = dphi[s, 0], dphi[s, 1]
+        return dx, dF
+
+    def _facet_terms(self, u, pressure: float, n: int):
+        """-P d2V of harmonic n at the local dofs (18, 18, f)."""
+        m, fa = self.model, self._fac
+        fc = m._fac
+        ul = u[fc["dofs"]]
+        uq = np.einsum("icfq,if->cfq", fc["phi"], ul)
+        gq = np.einsum("icdfq,if->cdfq", fc["grad"], ul)
+        R = fa["X"][0]
+        F0 = np.zeros((3, 3) + R.shape)
+        F0[0, 0], F0[0, 1] = 1.0 + gq[0, 0], gq[0, 1]
+        F0[1, 0], F0[1, 1] = gq[1, 0], 1.0 + gq[1, 1]
+        F0[2, 2] = 1.0 + uq[0] / R
+        z = fa["X"][1] + uq[1]
+        dx, dF = self._facet_dF(n)
+        M = fa["M"]
+        # dc_z[G] = X(F0, G)_z . N = F0 . M . G (cos part only: F0 has no theta-odd entries)
+        dcz = np.einsum("jKfq,jKkLfq,ikLfq->ifq", F0, M, dF[0])
+        q = (np.einsum("ijKfq,jKkLfq,mkLfq->imfq", dF[0], M, dF[0])
+             + np.einsum("ijKfq,jKkLfq,mkLfq->imfq", dF[1], M, dF[1]))
+        d2v = -(dx[0, :, 1][:, None] * dcz[None, :] + dcz[:, None] * dx[0, :, 1][None, :]
+                + z * q)
+        return -pressure * np.einsum("fq,imfq->imf", fa["W"], d2v)
+
+    # --- the sheet ---------------------------------------------------------------------------
+    def _membrane_terms(self, u, n: int):
+        """The sheet's second variation at its local dofs (9, 9, e): (r, z) x 3 nodes then the
+        3 theta dofs."""
+        mb = self.model.membrane
+        un = u[mb.dofs].reshape(-1, 3, 2).transpose(2, 1, 0)          # (2, 3, e)
+        g, ng, es, et = mb._strains(u)
+        lam_s, lam_t = 1.0 + es, 1.0 + et
+        ws, ns, ks = mb.law_s(es)
+        wt, nt, kt = mb.law_t(et, n)
+        a0 = g / mb.G                                                   # dx/dS (2, e, q)
+        R = mb.Rq
+        fs1 = ns / (2.0 * lam_s)
+        ft1 = nt / (2.0 * lam_t)
+        fs2 = ks / (4.0 * lam_s ** 2) - ns / (4.0 * lam_s ** 3)
+        ft2 = kt / (4.0 * lam_t ** 2) - nt / (4.0 * lam_t ** 3)
+        dc = (es - et) * (lam_s + lam_t)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dd = np.where(np.abs(dc) > 1e-13, 2.0 * (fs1 - ft1) / np.where(dc == 0, 1, dc),
+                          fs2 + ft2)
+        if getattr(mb, "petal_radius", None) is not None:
+            dd = np.where(R > mb.petal_radius, 0.5 * mb.S, dd)
+        N, dN = mb.N, mb.dN                                              # (3, q)
+        ne, nq = R.shape
+        # local perturbations: 9 dofs (r0, z0, r1, z1, r2, z2, t0, t1, t2)
+        da = np.zeros((2, 9, 3, ne, nq))      # [cos/sin, dof, comp (r, z, theta)]
+        db = np.zeros((2, 9, 3, ne, nq))
+        for k in range(3):
+            d = dN[k][None, :] / mb.G
+            Nk = N[k][None, :] / R
+            da[0, 2 * k, 0] = d
+            da[0, 2 * k + 1, 1] = d
+            da[1, 6 + k, 2] = d
+            db[0, 2 * k, 2] = Nk
+            db[0, 6 + k, 2] = n * Nk
+            db[1, 2 * k, 0] = -n * Nk
+            db[1, 6 + k, 0] = -Nk
+            db[1, 2 * k + 1, 1] = -n * Nk
+        dCss = 2.0 * (a0[0] * da[0, :, 0] + a0[1] * da[0, :, 1])       # cos (9, e, q)
+        dCtt = 2.0 * lam_t * db[0, :, 2]                                 # cos
+        dCst = a0[0] * db[1, :, 0] + a0[1] * db[1, :, 1] + lam_t * da[1, :, 2]   # sin
+        d2ss = 2.0 * (np.einsum("icek,jcek->ijek", da[0], da[0])
+                      + np.einsum("icek,jcek->ijek", da[1], da[1]))
+        d2tt = 2.0 * (np.einsum("icek,jcek->ijek", db[0], db[0])
+                      + np.einsum("icek,jcek->ijek", db[1], db[1]))
+        W = mb.W
+        K = (np.einsum("ek,ijek->ije", W * fs1, d2ss) + np.einsum("ek,ijek->ije", W * ft1, d2tt)
+             + np.einsum("ek,iek,jek->ije", W * fs2, dCss, dCss)
+             + np.einsum("ek,iek,jek->ije", W * ft2, dCtt, dCtt)
+             + np.einsum("ek,iek,jek->ije", W * dd, dCst, dCst))
+        dofs = np.concatenate([mb.dofs.T, self.theta_of[mb.dofs[:, [0, 2, 4]]].T])  # (9, e)
+        return K, dofs
+
+    # --- assembly ------------------------------------------------------------------------------
+    def local(self, x, pressure: float, n: int):
+        """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
+        m = self.model
+        A, cof = self._tangent3(x)
+        Acc = np.stack([np.stack([A[i, J, k, L] for (k, L) in COS_COMP]) for (i, J) in COS_COMP])
+        Ass = np.stack([np.stack([A[i, J, k, L] for (k, L) in SIN_COMP]) for (i, J) in SIN_COMP])
+        cof5 = np.stack([cof[i, J] for (i, J) in COS_COMP])
+        Bc, Bs = self._B(n)
+        w = m._dxr
+        kuu = (np.einsum("iaeq,abeq,jbeq,eq->ije", Bc, Acc, Bc, w, optimize=True)
+               + np.einsum("iaeq,abeq,jbeq,eq->ije", Bs, Ass, Bs, w, optimize=True))
+        kup = np.einsum("iaeq,aeq,keq,eq->ike", Bc, cof5, m._N, w, optimize=True)
+        if m._kpp is None:
+            m._kpp = -np.einsum("ieq,jeq,eq->ije", m._Ndx, m._N, 1.0 / m.K)
+        return kuu, kup, m._kpp
+
+    def matrix(self, x, pressure: float, n: int, free: bool = True):
+        """K_n (CSC): over all ``n_dofs`` (``free=False``) or restricted to the free dofs of
+        harmonic n (the axis conditions and, for n = 1, the rigid modes' supports)."""
+        from scipy.sparse import coo_matrix
+
+        m = self.model
+        u = x[: m.nu]
+        kuu, kup, kpp = self.local(x, pressure, n)
+        ep = m._ep + self.nu3
+        eu = self._edofs
+        rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
+                np.repeat(ep, 3, axis=0).ravel()]
+        cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
+                np.tile(ep, (3, 1)).ravel()]
+        vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
+        if self._fac is not None:
+            kf = self._facet_terms(u, pressure, n)
+            rows.append(self._fac["rows"])
+            cols.append(self._fac["cols"])
+            vals.append(kf.ravel())
+        if m.membrane is not None:
+            km, md = self._membrane_terms(u, n)
+            rows.append(np.repeat(md, 9, axis=0).ravel())
+            cols.append(np.tile(md, (9, 1)).ravel())
+            vals.append(km.ravel())
+        K = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(self.n_dofs, self.n_dofs)).tocsc()
+        if not free:
+            return K
+        T = self.reduction(n)
+        return (T.T @ K @ T).tocsc()
+
+    # --- conditions ---------------------------------------------------------------------------
+    def _axis_and_rigid(self):
+        m = self.model
+        X = m.mesh.p
+        ub = m.ub
+        on_axis = m.mesh.facets_satisfying(lambda x: np.abs(x[0]) < 1e-9)
+        if len(on_axis) and abs(X[0].min()) < 1e-9:
+            d = ub.get_dofs(on_axis)
+            self._axis_r = np.unique(d.all("u^1"))
+            self._axis_z = np.unique(d.all("u^2"))
+        else:
+            self._axis_r = self._axis_z = np.zeros(0, int)
+        # the outer bottom corner: the n = 1 supports
+        corner = int(np.flatnonzero((np.abs(X[0] - X[0].max()) < 1e-9)
+                                    & (np.abs(X[1] - X[1].min()) < 1e-9))[0])
+        self._corner = (int(ub.nodal_dofs[0, corner]), int(ub.nodal_dofs[1, corner]))
+        self._T = {}
+        self._nu_free = {}
+
+    def reduction(self, n: int):
+        """T (n_dofs x n_free): full dofs = T @ free dofs (axis conditions, n = 1 supports)."""
+        from scipy.sparse import coo_matrix
+
+        key = min(n, 2)
+        if key in self._T:
+            return self._T[key]
+        fixed = []
+        tie = {}
+        ar, az = self._axis_r, self._axis_z
+        at = self.theta_of[ar]
+        if key == 0:
+            fixed += [self.model.D, at, [self.theta_of[self._corner[0]]]]
+        elif key == 1:
+            fixed += [az, list(self._corner)]
+            tie = dict(zip(at.tolist(), ar.tolist()))       # b = -a on the axis
+        else:
+            fixed += [ar, az, at]
+        fixed = np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in fixed]))
+        keep = np.setdiff1d(np.arange(self.n_dofs), np.concatenate([fixed, list(tie)]).astype(
+            np.int64))
+        col = -np.ones(self.n_dofs, dtype=np.int64)
+        col[keep] = np.arange(len(keep))
+        rows = list(keep)
+        cols = list(range(len(keep)))
+        vals = [1.0] * len(keep)
+        for t, r in tie.items():
+            if col[r] >= 0:
+                rows.append(t)
+                cols.append(col[r])
+                vals.append(-1.0)
+        T = coo_matrix((vals, (rows, cols)), shape=(self.n_dofs, len(keep))).tocsc()
+        self._T[key] = T
+        self._nu_free[key] = int(np.sum(keep < self.nu3))
+        return T
+
+    # --- the tests of a state --------------------------------------------------------------------
+    def unstable_modes(self, x, pressure: float, n: int) -> int:
+        """The number of negative eigenvalues of K_n's displacement Schur complement (0:
+        stable against harmonic n), by the inertia of one sparse LDL^T."""
+        return inertia(self.matrix(x, pressure, n))[0] - self.model.np_
+
+    def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
+        """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""
+        return lowest_eigenvalue(self.matrix(x, pressure, n), self.nu3_free(n), k=k)
+
+    def nu3_free(self, n: int) -> int:
+        """The number of free displacement dofs of harmonic n (they come first)."""
+        self.reduction(n)
+        return self._nu_free[min(n, 2)]
+
+
+def inertia(K) -> tuple[int, int]:
+    """(negative, positive) pivot counts of a symmetric sparse K by an LDL^T without pivoting
+    under a fill-reducing symmetric ordering (SuperLU with diag_pivot_thresh = 0 and symmetric
+    mode: the pivots are U's diagonal). Sylvester's law makes the counts K's inertia."""
+    from scipy.sparse.linalg import splu
+
+    lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options=dict(SymmetricMode=True))
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
+    d = lu.U.diagonal()
+    return int(np.sum(d < 0)), int(np.sum(d > 0))
+
+
+def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0) -> float:
+    """The algebraically lowest of the ``k`` eigenvalues nearest ``sigma`` of the pencil
+    (K, M), M = identity on the first ``nu_free`` (displacement) dofs and 0 on the pressure
+    ones -- the eigenvalues of K's displacement Schur complement."""
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import LinearOperator, eigsh, splu
+
+    nf = K.shape[0]
+    mdiag = np.zeros(nf)
+    mdiag[:nu_free] = 1.0
+    M = diags(mdiag).tocsc()
+    lu = splu((K - sigma * M).tocsc())
+    op = LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+    vals = eigsh(K, k=k, M=M, sigma=sigma, OPinv=op, which="LM", return_eigenvectors=False,
+                 tol=1e-8)
+    return float(np.min(vals))
