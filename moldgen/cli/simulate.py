@@ -30,11 +30,14 @@ from moldgen.simulate.section import CHANNEL_FACES
               help=f"Bond film thickness between the layers, mm [{C.BOND_FILM_MM:g}].")
 @click.option("--top-roof", "top_roof", type=float, default=None,
               help="Roof over a --channel-face top channel, mm [h_f + bond film].")
+@click.option("--stability/--no-stability", "stability", default=True,
+              help="Check the axisymmetric states against the harmonics n = 1-4 (their first "
+              "critical points: 'stability' in --json) [on].")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--out", "out", type=click.Path(file_okay=False), default=None,
               help="Write simulate.json, simulate.csv and simulate.svg into this directory.")
 def simulate(pressure, volume, material, mesh_size, channel_face, bond_film, top_roof,
-             as_json, out, **kwargs) -> None:
+             stability, as_json, out, **kwargs) -> None:
     from moldgen.errors import SpecError
     from moldgen.simulate import output
     from moldgen.simulate.run import simulate as run
@@ -61,7 +64,7 @@ def simulate(pressure, volume, material, mesh_size, channel_face, bond_film, top
         sim = run(spec, pressures=loads if pressure else None,
                   volumes=loads if volume else None, material=material, h=h,
                   channel_face=channel_face, bond=bond_film, top_roof=top_roof,
-                  progress=progress)
+                  progress=progress, stability=stability)
     data = sim.to_dict()
     data["warnings"] = output.warnings(sim)
     if out:

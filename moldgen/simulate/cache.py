@@ -38,11 +38,12 @@ from typing import Callable, Sequence
 
 from moldgen import constants as C
 
-#: Bumped when the stored format changes.
-CACHE_FORMAT = 1
+#: Bumped when the stored format changes (2: Simulation.stability, issue 24).
+CACHE_FORMAT = 2
 #: The modules whose source determines a simulation's result (relative to the package).
 CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/section.py",
-                "simulate/crossing.py", "simulate/material.py", "construction.py",
+                "simulate/crossing.py", "simulate/material.py", "simulate/stability.py",
+                "simulate/bifurcation.py", "construction.py",
                 "geometry/layout.py", "constants.py", "spec.py")
 _OFF = ("off", "0", "none", "no", "false")
 
@@ -80,7 +81,8 @@ def _material_key(material) -> dict:
 
 
 def cache_key(spec, *, pressures=None, volumes=None, material=None, h=C.SIM_DEFAULT_H_MM,
-              channel_face="bonded", bond=None, top_roof=None, then_pressures=None) -> str:
+              channel_face="bonded", bond=None, top_roof=None, then_pressures=None,
+              stability=True) -> str:
     """The cache key of a simulation (hex)."""
     import moldgen
     from moldgen.simulate.material import DEFAULT_MATERIAL
@@ -95,7 +97,8 @@ def cache_key(spec, *, pressures=None, volumes=None, material=None, h=C.SIM_DEFA
                                                  else material),
                        "h": float(h), "channel_face": channel_face,
                        "bond": None if bond is None else float(bond),
-                       "top_roof": None if top_roof is None else float(top_roof)},
+                       "top_roof": None if top_roof is None else float(top_roof),
+                       "stability": bool(stability)},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
@@ -132,7 +135,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
              h: float = C.SIM_DEFAULT_H_MM, channel_face: str = "bonded",
              bond: float | None = None, top_roof: float | None = None,
              progress: Callable[[float], None] | None = None,
-             then_pressures: Sequence[float] | None = None):
+             then_pressures: Sequence[float] | None = None, stability: bool = True):
     """:func:`moldgen.simulate.run.simulate` through the cache (see the module docstring)."""
     from moldgen.simulate import run
     from moldgen.simulate.material import DEFAULT_MATERIAL
@@ -140,7 +143,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     material = DEFAULT_MATERIAL if material is None else material
     opts = dict(pressures=pressures, volumes=volumes, material=material, h=h,
                 channel_face=channel_face, bond=bond, top_roof=top_roof,
-                then_pressures=then_pressures)
+                then_pressures=then_pressures, stability=stability)
     root = cache_dir()
     if root is None:
         return run.simulate(spec, progress=progress, **opts)

@@ -71,6 +71,7 @@ def table(sim) -> str:
                      "rising at the last one)")
     for snap in sim.snaps:
         lines.append(snap["note"])
+    lines += stability_lines(getattr(sim, "stability", None))
     if sim.stopped:
         last = sim.steps[-1] if sim.steps else None
         reached = (f" -- reached P = {last.pressure_kpa:.4g} kPa, V_in = "
@@ -79,6 +80,25 @@ def table(sim) -> str:
     for w in warnings(sim):
         lines.append(f"warning: {w}")
     return "\n".join(lines)
+
+
+def stability_lines(stab) -> list[str]:
+    """The table's lines on the non-axisymmetric stability (moldgen.simulate.bifurcation)."""
+    if not stab:
+        return []
+    parts = []
+    for n, v in stab["harmonics"].items():
+        parts.append(f"n = {n}: none within the run" if v is None else
+                     f"n = {n}: P = {v['pressure_kpa']:.3g} kPa, V_in = "
+                     f"{v['input_volume_ml']:.3g} mL, phi = {v['phi_deg']:.3g} deg")
+    out = ["stability (harmonics of the axisymmetric state): " + "; ".join(parts)]
+    f = stab.get("first")
+    if f:
+        out.append(f"bifurcation (n = {f['n']}) at P = {f['pressure_kpa']:.3g} kPa, V_in = "
+                   f"{f['input_volume_ml']:.3g} mL, phi = {f['phi_deg']:.3g} deg: beyond it "
+                   "the axisymmetric (dome) state is unstable and the rows above describe a "
+                   "shape the actuator leaves")
+    return out
 
 
 def warnings(sim) -> list[str]:

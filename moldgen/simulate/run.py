@@ -75,12 +75,16 @@ class Simulation:
     notes: tuple[str, ...] = field(default=())
     #: The unloaded section's boundary, as :attr:`Step.outline` (for pictures; not in to_dict).
     outline: tuple = field(default=(), repr=False, compare=False)
+    #: non-axisymmetric stability along the run (moldgen.simulate.bifurcation.scan): the first
+    #: critical point of each harmonic n (None: none within the run), or None if not checked
+    stability: dict | None = None
 
     def to_dict(self) -> dict:
         return {"spec": self.spec.to_dict() if hasattr(self.spec, "to_dict") else None,
                 "material": self.material.to_dict(), "section": self.section.to_dict(),
                 "mesh": self.mesh, "control": self.control, "stopped": self.stopped,
                 "limit_point": self.limit_point, "snaps": list(self.snaps),
+                "stability": self.stability,
                 "elapsed_s": self.elapsed_s,
                 "notes": list(self.notes), "steps": [s.to_dict() for s in self.steps]}
 
@@ -244,6 +248,8 @@ class _Path:
     hist: list = field(default_factory=list)
     prev: tuple | None = None   # the previous converged (x, P, lam), for the predictor
     snaps: list = field(default_factory=list)   # the snap-throughs passed (volume control)
+    #: every converged state (bifurcation.PathState), for the stability scan
+    states: list = field(default_factory=list)
 
     def predict(self, load: float) -> tuple[np.ndarray, float]:
         """Secant predictor along the path: (x, P) extrapolated linearly in the load
@@ -266,6 +272,10 @@ class _Path:
         self.hist.append((P, vch))
         V = input_volume(P, vch, self.vch0) / 1000.0
         step = prob.step(self.x, P, vch) if step is None else step
+        from moldgen.simulate.bifurcation import PathState
+
+        self.states.append(PathState(self.x, P, load, prob.control, V, step.phi_deg,
+                                     step.dome_height_mm, step.cavity_volume_ml))
         if self.limit is None and P > self.peak["P"]:
             self.peak = {"P": P, "V": V, "face": _leading_face(step)}
         elif prob.control == "volume" and self.limit is None and P < self.peak["P"] * (1 - 1e-6):
@@ -586,6 +596,9 @@ def _continuation(prob: _Problem, targets: list[float],
     and the state where the run stopped, if it did."""
     path = _Path(x=np.zeros(prob.model.nu + prob.model.np_), vch0=prob.vch0)
     path.hist.append((0.0, prob.vch0))
+    from moldgen.simulate.bifurcation import PathState
+
+    path.states.append(PathState(path.x, 0.0, 0.0, prob.control, 0.0, 0.0, 0.0, 0.0))
     total = targets[-1] if targets[-1] > 0 else 1.0
     for target in targets:
         _advance(prob, path, target, total, progress)
@@ -640,12 +653,15 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
              h: float = C.SIM_DEFAULT_H_MM, channel_face: str = "bonded",
              bond: float | None = None, top_roof: float | None = None,
              progress: Callable[[float], None] | None = None,
-             then_pressures: Sequence[float] | None = None) -> Simulation:
+             then_pressures: Sequence[float] | None = None,
+             stability: bool = True) -> Simulation:
     """Run the section FE of ``spec`` through the requested pressures (kPa) or input volumes
     (mL); see the module docstring. ``then_pressures`` (with ``volumes``): having reached the
     last volume, the same continuation goes on under pressure control through these
     pressures (those above the pressure reached), each an exact pressure-controlled solve
-    (control "volume+pressure": the as-built verdict's one run)."""
+    (control "volume+pressure": the as-built verdict's one run). ``stability``: scan the
+    converged states for the first critical point of the harmonics n = 1-4
+    (:mod:`moldgen.simulate.bifurcation`; ``Simulation.stability``)."""
     from moldgen.simulate.fe import newton
 
     if (pressures is None) == (volumes is None):
@@ -676,11 +692,16 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         control = "volume+pressure"
     else:
         path = _continuation(prob, targets, progress)
+    stab = None
+    if stability:
+        from moldgen.simulate.bifurcation import scan
+
+        stab = scan(prob, path.states)
     return Simulation(spec=spec, section=sec, material=mat, mesh=mesh_info, control=control,
                       steps=tuple(path.steps), stopped=path.stopped, limit_point=path.limit,
                       snaps=tuple(path.snaps),
                       elapsed_s=time.perf_counter() - t0, notes=_notes(spec),
-                      outline=outline(msh.p, loops))
+                      outline=outline(msh.p, loops), stability=stab)
 
 
 def _stop_reason(control: str, lam: float, P: float, hist, model) -> str:

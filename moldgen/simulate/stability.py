@@ -105,10 +105,18 @@ class Harmonic:
         self._cols = np.tile(self._edofs, (k, 1)).ravel()
         self._facets()
         self._axis_and_rigid()
+        self._mstate = None
+        self._Bcache = {}
 
     # --- strain-displacement of harmonic n ------------------------------------------------
     def _B(self, n: int):
         """(18, 5, e, q) cos-group and (18, 4, e, q) sin-group dF of the local dofs."""
+        if n in self._Bcache:
+            return self._Bcache[n]
+        self._Bcache[n] = self._make_B(n)
+        return self._Bcache[n]
+
+    def _make_B(self, n: int):
         phi, dphi, R = self._phi, self._dphi, self._R
         ne, nq = R.shape
         Bc = np.zeros((18, 5, ne, nq))
@@ -270,18 +278,36 @@ class Harmonic:
         return K, dofs
 
     # --- assembly ------------------------------------------------------------------------------
-    def local(self, x, pressure: float, n: int):
-        """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
-        m = self.model
+    def material_state(self, x):
+        """What K_n needs of the state x for every n: the cos/sin blocks of A (e, q, 5, 5)
+        and (e, q, 4, 4) and cof's cos group (5, e, q); cached for the last x."""
+        if self._mstate is not None and self._mstate[0] is x:
+            return self._mstate[1]
         A, cof = self._tangent3(x)
         Acc = np.stack([np.stack([A[i, J, k, L] for (k, L) in COS_COMP]) for (i, J) in COS_COMP])
         Ass = np.stack([np.stack([A[i, J, k, L] for (k, L) in SIN_COMP]) for (i, J) in SIN_COMP])
-        cof5 = np.stack([cof[i, J] for (i, J) in COS_COMP])
+        out = (np.ascontiguousarray(Acc.transpose(2, 3, 0, 1)),
+               np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)),
+               np.stack([cof[i, J] for (i, J) in COS_COMP]))
+        self._mstate = (x, out)
+        return out
+
+    def local(self, x, pressure: float, n: int):
+        """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
+        m = self.model
+        Acc, Ass, cof5 = self.material_state(x)
         Bc, Bs = self._B(n)
         w = m._dxr
-        kuu = (np.einsum("iaeq,abeq,jbeq,eq->ije", Bc, Acc, Bc, w, optimize=True)
-               + np.einsum("iaeq,abeq,jbeq,eq->ije", Bs, Ass, Bs, w, optimize=True))
-        kup = np.einsum("iaeq,aeq,keq,eq->ike", Bc, cof5, m._N, w, optimize=True)
+        ne, nq = w.shape
+        kuu = 0.0
+        for B, A, k in ((Bc, Acc, 5), (Bs, Ass, 4)):
+            Bt = np.ascontiguousarray(B.transpose(2, 3, 1, 0))          # (e, q, k, 18)
+            TB = np.matmul(A, Bt)                                        # (e, q, k, 18)
+            Bw = (Bt * w[:, :, None, None]).reshape(ne, nq * k, 18)
+            kuu = kuu + np.matmul(Bw.transpose(0, 2, 1), TB.reshape(ne, nq * k, 18))
+        kuu = kuu.transpose(1, 2, 0)
+        bc = np.einsum("iaeq,aeq,eq->eqi", Bc, cof5, w)
+        kup = np.matmul(bc.transpose(0, 2, 1), m._Nt).transpose(1, 2, 0)
         if m._kpp is None:
             m._kpp = -np.einsum("ieq,jeq,eq->ije", m._Ndx, m._N, 1.0 / m.K)
         return kuu, kup, m._kpp
@@ -379,6 +405,13 @@ class Harmonic:
         stable against harmonic n), by the inertia of one sparse LDL^T."""
         return inertia(self.matrix(x, pressure, n))[0] - self.model.np_
 
+    def test(self, x, pressure: float, n: int) -> tuple[int, float]:
+        """(unstable modes, the eigenvalue of (K_n, diag(I_u, 0)) nearest zero) from one
+        LDL^T of K_n: its inertia, then inverse iteration (SCAN_INVERSE_ITERATIONS solves)."""
+        K = self.matrix(x, pressure, n)
+        neg, solve = factor_inertia(K)
+        return neg - self.model.np_, nearest_eigenvalue(K, solve, self.nu3_free(n))
+
     def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
         """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""
         return lowest_eigenvalue(self.matrix(x, pressure, n), self.nu3_free(n), k=k)
@@ -389,12 +422,65 @@ class Harmonic:
         return self._nu_free[min(n, 2)]
 
 
-def inertia(K) -> tuple[int, int]:
-    """(negative, positive) pivot counts of a symmetric sparse K by an LDL^T without pivoting
-    under a fill-reducing symmetric ordering (SuperLU with diag_pivot_thresh = 0 and symmetric
-    mode: the pivots are U's diagonal). Sylvester's law makes the counts K's inertia."""
+#: inverse iterations for the eigenvalue nearest zero (the critical one is well separated:
+#: the next is typically >10x larger near a crossing)
+SCAN_INVERSE_ITERATIONS = 8
+
+
+def factor_inertia(K):
+    """(negative pivots, solve) of one LDL^T of the symmetric K (see :func:`inertia`)."""
+    from scipy.sparse import triu
     from scipy.sparse.linalg import splu
 
+    from moldgen.simulate.fe import _qdldl
+
+    qd = _qdldl()
+    if qd is not None:
+        try:
+            f = qd.Solver(triu(K, format="csc"), upper=True)
+            d = f.factors()[1]
+            if np.all(np.isfinite(d)) and np.all(d != 0):
+                return int(np.sum(d < 0)), f.solve
+        except (ValueError, RuntimeError):
+            pass
+    lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options=dict(SymmetricMode=True))
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
+    return int(np.sum(lu.U.diagonal() < 0)), lu.solve
+
+
+def nearest_eigenvalue(K, solve, nu_free: int, iters: int | None = None) -> float:
+    """The eigenvalue nearest zero of the pencil (K, M), M = identity on the first
+    ``nu_free`` dofs: inverse iteration v <- K^-1 M v and the Rayleigh quotient."""
+    iters = SCAN_INVERSE_ITERATIONS if iters is None else iters
+    mask = np.zeros(K.shape[0])
+    mask[:nu_free] = 1.0
+    v = mask * np.random.default_rng(0).standard_normal(K.shape[0])
+    for _ in range(iters):
+        w = solve(mask * v)
+        v = w / np.linalg.norm(mask * w)
+    return float(v @ (K @ v)) / float(v @ (mask * v))
+
+
+def inertia(K) -> tuple[int, int]:
+    """(negative, positive) pivot counts of a symmetric sparse K by an LDL^T without pivoting
+    under a fill-reducing symmetric ordering: QDLDL (AMD ordering; D of its factors) or, without
+    qdldl or on a zero pivot, SuperLU with diag_pivot_thresh = 0 in symmetric mode (the pivots
+    are U's diagonal). Sylvester's law makes the counts K's inertia."""
+    from scipy.sparse import triu
+    from scipy.sparse.linalg import splu
+
+    from moldgen.simulate.fe import _qdldl
+
+    qd = _qdldl()
+    if qd is not None:
+        try:
+            d = qd.Solver(triu(K, format="csc"), upper=True).factors()[1]
+            if np.all(np.isfinite(d)) and np.all(d != 0):
+                return int(np.sum(d < 0)), int(np.sum(d > 0))
+        except (ValueError, RuntimeError):
+            pass
     lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
               options=dict(SymmetricMode=True))
     if not np.array_equal(lu.perm_r, lu.perm_c):

@@ -73,6 +73,9 @@ class AsBuilt:
     construction: str
     elapsed_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    #: the run's non-axisymmetric stability (Simulation.stability; issue 24): the envelope
+    #: ends at its first critical point
+    stability: dict | None = None
 
     def point(self, label: str) -> VerdictPoint:
         return next(p for p in self.points if p.label == label)
@@ -88,7 +91,7 @@ class AsBuilt:
                 "points": [p.to_dict() for p in self.points],
                 "working_pressure_kpa": self.working_pressure_kpa, "material": self.material,
                 "construction": self.construction, "elapsed_s": self.elapsed_s,
-                "notes": list(self.notes)}
+                "notes": list(self.notes), "stability": self.stability}
 
     def summary(self) -> str:
         """One line for the build summary."""
@@ -137,7 +140,12 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     if run.stopped:
         notes.append(f"working pressure {working_pressure_kpa:g} kPa not reached: the working "
                      f"point is the envelope's end ({run.stopped})")
-    points.append(_point("working", last))
+    crit = _bifurcation(run, notes)
+    points.append(_point("working", last) if crit is None else VerdictPoint(
+        label="working", **{k: crit[k] for k in ("input_volume_ml", "pressure_kpa", "phi_deg",
+                                                  "dome_height_mm", "cavity_volume_ml")}))
+    if crit is not None:
+        last = points[-1]
     phi = last.phi_deg if math.isfinite(last.phi_deg) else s4.phi_deg
     convex = "top" if phi > 0 else "bottom"
     if (s4.phi_deg > 0) != (phi > 0):
@@ -146,6 +154,10 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     env = Envelope(max_pressure_kpa=max(s.pressure_kpa for s in run.steps),
                    max_input_volume_ml=max(s.input_volume_ml for s in run.steps),
                    limited_by=_limited_by(run.stopped))
+    if crit is not None:
+        env = Envelope(max_pressure_kpa=crit["pressure_kpa"],
+                       max_input_volume_ml=crit["input_volume_ml"],
+                       limited_by=f"bifurcation (n = {crit['n']})")
     notes.append(f"envelope to a face's {100 * (mat.max_stretch - 1):.0f} % surface strain "
                  "(a ballooning skin), the limit point, or the working pressure")
     if isinstance(material, str) and material.endswith(".toml"):
@@ -155,4 +167,20 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     return AsBuilt(model=model, convex_face=convex, envelope=env, points=tuple(points),
                    working_pressure_kpa=float(working_pressure_kpa), material=full.name,
                    construction=describe(spec), elapsed_s=time.perf_counter() - t0,
-                   notes=tuple(notes))
+                   notes=tuple(notes), stability=run.stability)
+
+
+def _bifurcation(run, notes: list) -> dict | None:
+    """The run's first critical point (moldgen.simulate.bifurcation) if it lies within the run,
+    else None; says so in ``notes``."""
+    first = (run.stability or {}).get("first")
+    if not first or first["input_volume_ml"] > run.steps[-1].input_volume_ml + 1e-12:
+        return None
+    notes.append(f"bifurcation (n = {first['n']}) at P = {first['pressure_kpa']:.3g} kPa, "
+                 f"V_in = {first['input_volume_ml']:.3g} mL, phi = {first['phi_deg']:.3g} deg: "
+                 "beyond it the axisymmetric (dome) state is unstable -- the envelope and the "
+                 "working point end there")
+    if first["input_volume_ml"] < REFERENCE_VOLUME_ML:
+        notes.append(f"the {REFERENCE_VOLUME_ML:g} mL point lies beyond the bifurcation: its "
+                     "axisymmetric state is not the shape the actuator takes")
+    return first

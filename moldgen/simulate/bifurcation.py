@@ -1,0 +1,151 @@
+"""The first critical point of each circumferential harmonic along a section-FE run.
+
+The run keeps its converged states (:class:`PathState`); :func:`scan` tests them with the
+harmonic tangents of :mod:`moldgen.simulate.stability`:
+
+1. the inertia of K_n (one sparse LDL^T) at the last state: stable there -> "none within the
+   run" (a stability window inside the run -- unstable, then stable again -- is not looked for);
+2. otherwise bisection over the states for the first unstable one (the harmonics share the
+   material tangent of each state tested);
+3. between the last stable and the first unstable state the eigenvalue nearest zero of the
+   displacement Schur complement is interpolated linearly in the load to its zero, and, while
+   that segment spans more than SCAN_LOAD_RTOL of the load, the equilibrium at the estimate is
+   solved (Newton on the segment's control, volume or pressure) and the bracket narrowed
+   (regula falsi, at most SCAN_REFINE times).
+
+The critical point's pressure, input volume, phi, dome height and cavity volume are interpolated
+between the two states of the final bracket.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from moldgen.simulate.stability import HARMONICS, Harmonic
+
+#: a bracket of the critical point narrower than this (relative, in the segment's load) is
+#: interpolated without further Newton solves
+SCAN_LOAD_RTOL = 0.02
+#: at most this many Newton solves to narrow one harmonic's bracket
+SCAN_REFINE = 3
+
+
+@dataclass(frozen=True)
+class PathState:
+    """A converged state of the run: the solution, the pressure, the load parameter and the
+    control it was reached under, and the reported quantities."""
+
+    x: np.ndarray
+    pressure_kpa: float
+    lam: float
+    control: str
+    input_volume_ml: float
+    phi_deg: float
+    dome_height_mm: float
+    cavity_volume_ml: float
+
+
+_KEYS = ("pressure_kpa", "input_volume_ml", "phi_deg", "dome_height_mm", "cavity_volume_ml")
+
+
+def _interp(a: PathState, b: PathState, t: float) -> dict:
+    return {k: float((1 - t) * getattr(a, k) + t * getattr(b, k)) for k in _KEYS}
+
+
+def scan(prob, states: list[PathState], harmonics=HARMONICS) -> dict:
+    """``{"harmonics": {n: None | {pressure_kpa, input_volume_ml, phi_deg, ...}}, "first":
+    None | {..., "n"}, "states": k, "tested": m, "method": str}`` along ``states`` (the first
+    one the unloaded state)."""
+    H = Harmonic(prob.model)
+    cache: dict = {}
+
+    def test(k: int, n: int) -> tuple[int, float]:
+        if (k, n) not in cache:
+            st = states[k]
+            cache[k, n] = H.test(st.x, st.pressure_kpa, n)
+        return cache[k, n]
+
+    def unstable(k: int, n: int) -> bool:
+        return test(k, n)[0] > 0
+
+    last = len(states) - 1
+    lo = {n: 0 for n in harmonics}
+    hi = {}
+    for n in harmonics:
+        if last > 0 and unstable(last, n):
+            hi[n] = last
+    # joint bisection: [lo, hi] with lo stable, hi unstable
+    while any(hi[n] - lo[n] > 1 for n in hi):
+        mids = sorted({(lo[n] + hi[n]) // 2 for n in hi if hi[n] - lo[n] > 1})
+        for k in mids:
+            for n in hi:
+                if lo[n] < k < hi[n] and (lo[n] + hi[n]) // 2 == k:
+                    if unstable(k, n):
+                        hi[n] = k
+                    else:
+                        lo[n] = k
+    tested = len(cache)
+    out = {}
+    for n in harmonics:
+        if n in hi:
+            a, b = states[lo[n]], states[hi[n]]
+            out[n] = _interp(a, b, _zero(test(lo[n], n)[1], test(hi[n], n)[1]))
+        else:
+            out[n] = None
+    first = None
+    found = [n for n in harmonics if out[n] is not None]
+    if found:
+        # the first along the path (by input volume, which grows along every run; the
+        # pressure may fall past a limit point), located with Newton refinement
+        n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
+        out[n0] = _locate(prob, H, states[lo[n0]], states[hi[n0]], n0,
+                          test(lo[n0], n0)[1], test(hi[n0], n0)[1])
+        n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
+        first = dict(out[n0], n=n0)
+    return {"harmonics": {str(n): v for n, v in out.items()}, "first": first,
+            "states": len(states), "tested": tested,
+            "method": "inertia of the harmonic tangent K_n (LDL^T) at the run's converged "
+                      "states, bisection, then the zero of K_n's eigenvalue nearest zero "
+                      "(inverse iteration) interpolated between the two states around it "
+                      "(the first critical point: narrowed by Newton solves)"}
+
+
+def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, mu_a: float,
+            mu_b: float) -> dict:
+    """The critical point of harmonic n between the stable state a and the unstable b (their
+    eigenvalues mu_a > 0 > mu_b), narrowed by Newton solves at the interpolated load."""
+    import dataclasses
+
+    for _ in range(SCAN_REFINE):
+        t = _zero(mu_a, mu_b)
+        ctrl = b.control
+        la = a.lam if a.control == ctrl else (a.pressure_kpa if ctrl == "pressure"
+                                             else a.input_volume_ml)
+        if abs(b.lam - la) <= SCAN_LOAD_RTOL * max(abs(b.lam), 1e-9):
+            break
+        load = la + t * (b.lam - la)
+        p = dataclasses.replace(prob, control="pressure" if ctrl == "pressure" else "volume")
+        solved = p.solve(a.x + t * (b.x - a.x), a.pressure_kpa + t * (b.pressure_kpa
+                                                                      - a.pressure_kpa), load)
+        if solved is None:
+            break
+        xm, Pm, _ = solved
+        stp = p.step(xm, Pm)
+        mid = PathState(xm, Pm, load, ctrl, stp.input_volume_ml, stp.phi_deg,
+                        stp.dome_height_mm, stp.cavity_volume_ml)
+        k, mu_m = H.test(xm, Pm, n)
+        if k <= 0:
+            a, mu_a = mid, mu_m
+        else:
+            b, mu_b = mid, mu_m
+    return _interp(a, b, _zero(mu_a, mu_b))
+
+
+def _zero(mu_a: float, mu_b: float) -> float:
+    """The zero of the line through (0, mu_a) and (1, mu_b), in [0, 1]."""
+    if not (math.isfinite(mu_a) and math.isfinite(mu_b)) or mu_a <= mu_b:
+        return 1.0 if not mu_a > 0 else 0.5
+    return float(min(max(mu_a / (mu_a - mu_b), 0.0), 1.0))
