@@ -260,3 +260,101 @@ def test_3d_volume_is_the_channel_volume(state):
     v = np.zeros(H.n_dofs)
     assert _energy3d(H, x, -1.0, v, 2, 0.0, {"load"}) == pytest.approx(
         m.channel_volume(x[: m.nu]), rel=1e-10)
+
+
+# --- along a run: simulate's stability and the verdict ---------------------------------------
+DESIGNS = [("swimmer", {}), ("adhesion", {}), ("gripper", {}), (None, {"theta": -1.5, "rin": 0.5})]
+
+
+def _spec(name, kw):
+    from moldgen.spec import DesignSpec
+
+    return load_template(name) if name else DesignSpec(**kw)
+
+
+@pytest.mark.parametrize("name, kw", DESIGNS)
+def test_verdict_reports_stability_and_ends_at_the_bifurcation(name, kw, monkeypatch):
+    from moldgen.simulate.verdict import as_built
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
+    v = as_built(_spec(name, kw))
+    d = v.to_dict()
+    st = d["stability"]
+    assert set(st["harmonics"]) == {"1", "2", "3", "4"}
+    first = st["first"]
+    if first is None:
+        assert not d["envelope"]["limited_by"].startswith("bifurcation")
+        return
+    n = first["n"]
+    assert d["envelope"]["limited_by"] == f"bifurcation (n = {n})"
+    assert d["envelope"]["max_pressure_kpa"] == first["pressure_kpa"]
+    w = v.point("working")
+    assert (w.pressure_kpa, w.phi_deg) == (first["pressure_kpa"], first["phi_deg"])
+    # the first along the path: no other harmonic's critical volume below it
+    assert all(c is None or c["input_volume_ml"] >= first["input_volume_ml"]
+               for c in st["harmonics"].values())
+
+
+def test_critical_pressure_brackets_an_independent_pressure_run():
+    """The scan's critical point of the first harmonic (found along the verdict's volume +
+    pressure run) against pressure-controlled equilibria solved from scratch at 0.9 and 1.1
+    times its pressure: stable below, unstable above."""
+    from moldgen.simulate.run import simulate
+
+    spec = load_template("gripper")
+    sim = simulate(spec, volumes=[4.0], then_pressures=[30.0], h=2.0)
+    first = sim.stability["first"]
+    assert first is not None
+    sec = section_from_spec(spec)
+    msh = mesh_section(sec, 2.0)
+    m = build_model(sec, msh, sim.material)
+    H = Harmonic(m)
+    x = np.zeros(m.nu + m.np_)
+    Pc = first["pressure_kpa"]
+    for frac, want in ((0.9, False), (1.1, True)):
+        for P in np.linspace(0.0, frac * Pc, 6)[1:]:
+            x, _, _ = newton(m, x, P, rtol=1e-9, max_iter=25)
+        assert (H.unstable_modes(x, frac * Pc, first["n"]) > 0) == want, frac
+
+
+def test_simulate_json_reports_stability():
+    import json
+
+    from click.testing import CliRunner
+
+    from moldgen.cli import main
+
+    res = CliRunner().invoke(main, ["simulate", "--R", "20", "--theta", "-1.5", "--pressure",
+                                    "2:6:2", "--mesh-size", "2", "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert set(d["stability"]["harmonics"]) == {"1", "2", "3", "4"}
+    res = CliRunner().invoke(main, ["simulate", "--R", "20", "--theta", "-1.5", "--pressure",
+                                    "2", "--mesh-size", "2", "--json", "--no-stability"])
+    assert json.loads(res.stdout)["stability"] is None
+
+
+@pytest.mark.parametrize("name", ["marechal-ogden2", "marechal-yeoh", "marechal-gent"])
+def test_sin_block_closed_form_equals_the_general_tangent(name):
+    """Material.tangent_sin_axi against the general 3x3 path's components (random states and
+    the coincident-eigenvalue ones: the unloaded state, equal hoop and in-plane stretches)."""
+    from moldgen.simulate.material import MATERIALS
+    from moldgen.simulate.stability import SIN_COMP, COS_COMP
+
+    rng = np.random.default_rng(1)
+    k = 40
+    F5 = np.stack([1 + 0.3 * rng.standard_normal(k), 0.3 * rng.standard_normal(k),
+                   0.3 * rng.standard_normal(k), 1 + 0.3 * rng.standard_normal(k),
+                   1 + 0.3 * rng.standard_normal(k)])
+    F5[:, :3] = np.array([1.0, 0.0, 0.0, 1.0, 1.0])[:, None]
+    F5[:, 3] = [1.2, 0.0, 0.0, 0.9, 1.2]
+    p = 5.0 * rng.standard_normal(k)
+    mat = MATERIALS[name]
+    F = np.zeros((3, 3, k))
+    F[0, 0], F[0, 1], F[1, 0], F[1, 1], F[2, 2] = F5
+    A = mat.stress_tangent(F, mat.c, p)[1]
+    Ass = np.stack([np.stack([A[i, J, a, L] for (a, L) in SIN_COMP]) for (i, J) in SIN_COMP])
+    Acs = np.stack([np.stack([A[i, J, a, L] for (a, L) in SIN_COMP]) for (i, J) in COS_COMP])
+    got = mat.tangent_sin_axi(F5, mat.c, p)
+    assert np.abs(got - Ass).max() <= 1e-9 * np.abs(Ass).max()
+    assert np.abs(Acs).max() == 0.0          # the cos and sin groups do not couple

@@ -449,7 +449,7 @@ def test_as_built_one_continuation_equals_the_separate_runs():
     from moldgen.simulate.verdict import as_built
 
     spec = DesignSpec(R=20.0, theta=-1.5, name="small")
-    v = as_built(spec, working_pressure_kpa=15.0, h=1.5)
+    v = as_built(spec, working_pressure_kpa=15.0, h=1.5, stability=False)
     a = simulate(spec, volumes=[4.0], h=1.5).steps[-1]
     b = simulate(spec, pressures=[15.0], h=1.5).steps[-1]
     p4, pw = v.point("4 mL"), v.point("working")

@@ -8,10 +8,11 @@ harmonic tangents of :mod:`moldgen.simulate.stability`:
 2. otherwise bisection over the states for the first unstable one (the harmonics share the
    material tangent of each state tested);
 3. between the last stable and the first unstable state the eigenvalue nearest zero of the
-   displacement Schur complement is interpolated linearly in the load to its zero, and, while
-   that segment spans more than SCAN_LOAD_RTOL of the load, the equilibrium at the estimate is
-   solved (Newton on the segment's control, volume or pressure) and the bracket narrowed
-   (regula falsi, at most SCAN_REFINE times).
+   displacement Schur complement (inverse iteration on the same LDL^T) is interpolated
+   linearly in the pressure to its zero, the equilibrium at that pressure solved (Newton from
+   the stable end; by volume control past a pressure maximum) and the bracket narrowed
+   (regula falsi: at most SCAN_REFINE times, while the bracket spans more than SCAN_LOAD_RTOL
+   of the load, for the first critical harmonic; once for the others).
 
 The critical point's pressure, input volume, phi, dome height and cavity volume are interpolated
 between the two states of the final bracket.
@@ -99,10 +100,12 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS) -> dict:
     found = [n for n in harmonics if out[n] is not None]
     if found:
         # the first along the path (by input volume, which grows along every run; the
-        # pressure may fall past a limit point), located with Newton refinement
+        # pressure may fall past a limit point) narrowed to SCAN_LOAD_RTOL, the others by one
+        # Newton solve
         n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
-        out[n0] = _locate(prob, H, states[lo[n0]], states[hi[n0]], n0,
-                          test(lo[n0], n0)[1], test(hi[n0], n0)[1])
+        for n in found:
+            out[n] = _locate(prob, H, states[lo[n]], states[hi[n]], n, test(lo[n], n)[1],
+                             test(hi[n], n)[1], refine=SCAN_REFINE if n == n0 else 1)
         n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
         first = dict(out[n0], n=n0)
     return {"harmonics": {str(n): v for n, v in out.items()}, "first": first,
@@ -114,22 +117,29 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS) -> dict:
 
 
 def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, mu_a: float,
-            mu_b: float) -> dict:
+            mu_b: float, refine: int = SCAN_REFINE) -> dict:
     """The critical point of harmonic n between the stable state a and the unstable b (their
-    eigenvalues mu_a > 0 > mu_b), narrowed by Newton solves at the interpolated load."""
+    eigenvalues mu_a > 0 > mu_b), narrowed by Newton solves at the estimate: by pressure
+    control at the pressure where the line through the two eigenvalues crosses zero (the
+    eigenvalue is close to linear in the pressure) while the pressure rises along the
+    segment, else by volume control at the input volume."""
     import dataclasses
 
-    for _ in range(SCAN_REFINE):
+    for _ in range(refine):
         t = _zero(mu_a, mu_b)
-        ctrl = b.control
-        la = a.lam if a.control == ctrl else (a.pressure_kpa if ctrl == "pressure"
-                                             else a.input_volume_ml)
-        if abs(b.lam - la) <= SCAN_LOAD_RTOL * max(abs(b.lam), 1e-9):
+        by_p = b.pressure_kpa > a.pressure_kpa
+        la, lb = ((a.pressure_kpa, b.pressure_kpa) if by_p
+                  else (a.input_volume_ml, b.input_volume_ml))
+        if abs(lb - la) <= SCAN_LOAD_RTOL * max(abs(lb), 1e-9):
             break
-        load = la + t * (b.lam - la)
-        p = dataclasses.replace(prob, control="pressure" if ctrl == "pressure" else "volume")
-        solved = p.solve(a.x + t * (b.x - a.x), a.pressure_kpa + t * (b.pressure_kpa
-                                                                      - a.pressure_kpa), load)
+        load = la + t * (lb - la)
+        ctrl = "pressure" if by_p else "volume"
+        p = dataclasses.replace(prob, control=ctrl)
+        # from the stable end (a linear interpolation of the states is no equilibrium: the
+        # sheet's tension-field force is not linear in them, and Newton may leave from it)
+        solved = p.solve(a.x, a.pressure_kpa, load)
+        if solved is None:
+            solved = p.solve(b.x, b.pressure_kpa, load)
         if solved is None:
             break
         xm, Pm, _ = solved

@@ -265,6 +265,17 @@ class Material:
                     - np.einsum("il...,kj...->ijkl...", FiT, FiT))
         return Pd + p * cof, Ad + p * dcof, J, cof
 
+    def tangent_sin_axi(self, F5, c, p):
+        """The tangent between the four components r-Theta, z-Theta, Theta-r, Theta-z (in this
+        order; (4, 4, ...)) at an axisymmetric F given by ``F5``: what a non-axisymmetric
+        perturbation (moldgen.simulate.stability) adds to :meth:`stress_tangent_axi`'s five.
+        Equal to the general path's components (closed forms, no 3x3 linear algebra)."""
+        if self.model == "ogden":
+            As = _ogden_axi(F5, c, self.shape, sin=True)[3]
+        else:
+            As = _i1_sin(F5, lambda x: self._dW(x, c))
+        return As + p * _sin_coupling(F5)
+
     def stress_tangent_axi(self, F5, c, p):
         """:meth:`stress_tangent` of an axisymmetric F = [[F_rr, F_rz, 0], [F_zr, F_zz, 0],
         [0, 0, F_tt]], given as its five components ``F5`` (5, ...) in the order rr, rz, zr,
@@ -422,7 +433,37 @@ def _i1_axi(F5, dWfun):
     return dW * G, d2W * G[:, None] * G[None, :] + dW * dG, J
 
 
-def _ogden_axi(F5, mus, alphas):
+def _i1_sin(F5, dWfun):
+    """The deviatoric tangent of the I1 family between the four components r-Theta, z-Theta,
+    Theta-r, Theta-z at an axisymmetric F (4, 4, ...): G and FiT have none of them, so only
+    dW Jm23 (2 I + (2/3) I1 X) remains, X_iJkL = FiT_iL FiT_kJ."""
+    a, b, c, d, t = F5
+    det2 = a * d - b * c
+    J = t * det2
+    I1 = a * a + b * b + c * c + d * d + t * t
+    Jm23 = J ** (-2.0 / 3.0)
+    dW, _ = dWfun(Jm23 * I1 - 3.0)
+    k = dW * Jm23
+    A = np.zeros((4, 4) + a.shape)
+    for m in range(4):
+        A[m, m] = 2.0 * k
+    X = _sin_coupling(F5) / -det2 / t        # FiT_tt [[0, B], [B^T, 0]], B = FiT_in
+    return A + (2.0 / 3.0) * k * I1 * X
+
+
+def _sin_coupling(F5):
+    """-J FiT_tt [[0, B], [B^T, 0]] with B = FiT_in (rows r-Theta, z-Theta; columns Theta-r,
+    Theta-z): the sin-group block of d cof / dF, = [[0, C], [C^T, 0]], C = [[-d, c], [b, -a]]."""
+    a, b, c, d, _ = F5
+    X = np.zeros((4, 4) + a.shape)
+    C = ((-d, c), (b, -a))
+    for i in range(2):
+        for j in range(2):
+            X[i, 2 + j] = X[2 + j, i] = C[i][j]
+    return X
+
+
+def _ogden_axi(F5, mus, alphas, sin: bool = False):
     """:func:`_ogden_dev` in the five axisymmetric components: (P5, A5, J).
 
     C = F^T F is block diagonal: the in-plane 2x2 block C_in (eigenvalues c1 >= c2 in closed
@@ -497,7 +538,27 @@ def _ogden_axi(F5, mus, alphas):
     for m in range(5):
         for n in range(m):
             A[m, n] = A[n, m]
-    return P, A, J
+    if not sin:
+        return P, A, J
+    # the sin group (r-Theta, z-Theta, Theta-r, Theta-z): d_ik S_JL (S3 on the first two, the
+    # in-plane S on the last two) + sum_{a = 1, 2} dd_a3 U_a3 U_a3, U_a3 = f_a e_t + t e_t N_a
+    As = np.zeros((4, 4) + a.shape)
+    As[0, 0] += S3
+    As[1, 1] += S3
+    As[2, 2] += SRR
+    As[2, 3] += SRZ
+    As[3, 2] += SRZ
+    As[3, 3] += SZZ
+    for i, Sa in ((0, S1), (1, S2)):
+        gap = cv[i] - c3
+        near = np.abs(gap) <= _OGDEN_COINCIDENT * (cv[i] + c3)
+        dd3 = np.where(near, ww[i, i] + ww[2, 2] - 2.0 * ww[i, 2],
+                       (Sa - S3) / np.where(near, 1.0, gap))
+        u = (f[i][0], f[i][1], t * N[i][0], t * N[i][1])
+        for m in range(4):
+            for n in range(4):
+                As[m, n] = As[m, n] + dd3 * u[m] * u[n]
+    return P, A, J, As
 
 
 def stress_tangent(F, c, p):

@@ -13,7 +13,9 @@ dofs. Its second variation of the total potential, integrated over Theta, is the
 of K_n, symmetric, assembled from
 
 - the solid: dF : A : dF with the 3-D tangent A = dP/dF of the mixed u/p energy at the base
-  state (``Material.stress_tangent``, the general 3x3 path), dF = Grad du in the cylindrical
+  state (closed forms: ``Material.stress_tangent_axi`` for the five components below,
+  ``Material.tangent_sin_axi`` for the four, equal to the general 3x3 path's, which the tests
+  check), dF = Grad du in the cylindrical
   basis: the five components rr, rz, zr, zz, tt go with cos n Theta, the four r-Theta, z-Theta,
   Theta-r, Theta-z with sin n Theta, and the two groups do not couple at an axisymmetric state;
   plus 2 dp cof(F) : dF - dp^2 / K;
@@ -107,6 +109,9 @@ class Harmonic:
         self._axis_and_rigid()
         self._mstate = None
         self._Bcache = {}
+        self._index = None
+        self._patterns = {}
+        self._ldl = {}
 
     # --- strain-displacement of harmonic n ------------------------------------------------
     def _B(self, n: int):
@@ -136,17 +141,19 @@ class Harmonic:
             Bs[j, 2], Bs[j, 3] = dphi[s, 0], dphi[s, 1]
         return Bc, Bs
 
-    def _tangent3(self, x):
-        """The 3-D tangent A (3, 3, 3, 3, e, q) and cof (3, 3, e, q) at the base state; a model
-        with an eigenstrain (``model.tangent3``) supplies its own."""
+    def _blocks(self, x):
+        """The material tangent's cos block A5 (5, 5, e, q), sin block (4, 4, e, q) and cof's
+        cos group (5, e, q) at the base state (closed forms: Material.stress_tangent_axi and
+        tangent_sin_axi); a model with an eigenstrain (``model.harmonic_blocks``) supplies
+        its own."""
         m = self.model
-        if hasattr(m, "tangent3"):
-            return m.tangent3(x)
+        if hasattr(m, "harmonic_blocks"):
+            return m.harmonic_blocks(x)
         u, pr = m.split(x)
-        F = m._F(u)
+        F5 = m._F5(u)
         pq = np.einsum("ieq,ie->eq", m._N, pr[m._ep])
-        _, A, _, cof = m.material.stress_tangent(F, m.c, pq)
-        return A, cof
+        _, A5, _, cof5 = m.material.stress_tangent_axi(F5, m.c, pq)
+        return A5, m.material.tangent_sin_axi(F5, m.c, pq), cof5
 
     # --- the channel walls ----------------------------------------------------------------
     def _facets(self):
@@ -172,7 +179,11 @@ class Harmonic:
         Nv = np.stack([n[0], n[1], np.zeros_like(n[0])])            # (3, f, q)
         Mz = np.einsum("jk,JKL,Jfq->jKkLfq", eps[1], eps, Nv)       # i = z (index 1)
         k = dofs.shape[0]
+        ci = [3 * i + J for i, J in COS_COMP]
+        si = [3 * i + J for i, J in SIN_COMP]
+        M9 = Mz.reshape((9, 9) + Mz.shape[4:])
         self._fac = dict(phi=phi, dphi=dphi, sc=sc, comp=comp, dofs=dofs, M=Mz,
+                         Mcc=M9[ci][:, ci], Mss=M9[si][:, si], ci=ci, si=si, dF={},
                          X=fc["X"], W=fc["W"] * fc["X"][0],
                          rows=np.repeat(dofs, k, axis=0).ravel(),
                          cols=np.tile(dofs, (k, 1)).ravel())
@@ -214,12 +225,17 @@ class Harmonic:
         F0[1, 0], F0[1, 1] = gq[1, 0], 1.0 + gq[1, 1]
         F0[2, 2] = 1.0 + uq[0] / R
         z = fa["X"][1] + uq[1]
-        dx, dF = self._facet_dF(n)
-        M = fa["M"]
-        # dc_z[G] = X(F0, G)_z . N = F0 . M . G (cos part only: F0 has no theta-odd entries)
-        dcz = np.einsum("jKfq,jKkLfq,ikLfq->ifq", F0, M, dF[0])
-        q = (np.einsum("ijKfq,jKkLfq,mkLfq->imfq", dF[0], M, dF[0])
-             + np.einsum("ijKfq,jKkLfq,mkLfq->imfq", dF[1], M, dF[1]))
+        if n not in fa["dF"]:
+            dx, dF = self._facet_dF(n)
+            d9 = dF.reshape((2, 18, 9) + dF.shape[4:])
+            fa["dF"][n] = (dx, d9[0][:, fa["ci"]], d9[1][:, fa["si"]])
+        dx, dFc, dFs = fa["dF"][n]
+        # dc_z[G] = X(F0, G)_z . N = F0 . M . G (cos part only: F0 has no theta-odd entries);
+        # the bilinear part pairs cos with cos and sin with sin components
+        F9 = F0.reshape((9,) + F0.shape[2:])[fa["ci"]]
+        dcz = np.einsum("afq,abfq,ibfq->ifq", F9, fa["Mcc"], dFc)
+        q = (np.einsum("iafq,abfq,mbfq->imfq", dFc, fa["Mcc"], dFc, optimize=True)
+             + np.einsum("iafq,abfq,mbfq->imfq", dFs, fa["Mss"], dFs, optimize=True))
         d2v = -(dx[0, :, 1][:, None] * dcz[None, :] + dcz[:, None] * dx[0, :, 1][None, :]
                 + z * q)
         return -pressure * np.einsum("fq,imfq->imf", fa["W"], d2v)
@@ -283,12 +299,9 @@ class Harmonic:
         and (e, q, 4, 4) and cof's cos group (5, e, q); cached for the last x."""
         if self._mstate is not None and self._mstate[0] is x:
             return self._mstate[1]
-        A, cof = self._tangent3(x)
-        Acc = np.stack([np.stack([A[i, J, k, L] for (k, L) in COS_COMP]) for (i, J) in COS_COMP])
-        Ass = np.stack([np.stack([A[i, J, k, L] for (k, L) in SIN_COMP]) for (i, J) in SIN_COMP])
+        Acc, Ass, cof5 = self._blocks(x)
         out = (np.ascontiguousarray(Acc.transpose(2, 3, 0, 1)),
-               np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)),
-               np.stack([cof[i, J] for (i, J) in COS_COMP]))
+               np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)), cof5)
         self._mstate = (x, out)
         return out
 
@@ -312,37 +325,73 @@ class Harmonic:
             m._kpp = -np.einsum("ieq,jeq,eq->ije", m._Ndx, m._N, 1.0 / m.K)
         return kuu, kup, m._kpp
 
-    def matrix(self, x, pressure: float, n: int, free: bool = True):
-        """K_n (CSC): over all ``n_dofs`` (``free=False``) or restricted to the free dofs of
-        harmonic n (the axis conditions and, for n = 1, the rigid modes' supports)."""
-        from scipy.sparse import coo_matrix
-
+    def _coo(self, x, pressure: float, n: int):
+        """(rows, cols, values) of K_n over all dofs (the index arrays fixed, cached)."""
         m = self.model
         u = x[: m.nu]
         kuu, kup, kpp = self.local(x, pressure, n)
-        ep = m._ep + self.nu3
-        eu = self._edofs
-        rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
-                np.repeat(ep, 3, axis=0).ravel()]
-        cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
-                np.tile(ep, (3, 1)).ravel()]
         vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
         if self._fac is not None:
-            kf = self._facet_terms(u, pressure, n)
-            rows.append(self._fac["rows"])
-            cols.append(self._fac["cols"])
-            vals.append(kf.ravel())
+            vals.append(self._facet_terms(u, pressure, n).ravel())
         if m.membrane is not None:
             km, md = self._membrane_terms(u, n)
-            rows.append(np.repeat(md, 9, axis=0).ravel())
-            cols.append(np.tile(md, (9, 1)).ravel())
             vals.append(km.ravel())
-        K = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(self.n_dofs, self.n_dofs)).tocsc()
+        if self._index is None:
+            ep = m._ep + self.nu3
+            eu = self._edofs
+            rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
+                    np.repeat(ep, 3, axis=0).ravel()]
+            cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
+                    np.tile(ep, (3, 1)).ravel()]
+            if self._fac is not None:
+                rows.append(self._fac["rows"])
+                cols.append(self._fac["cols"])
+            if m.membrane is not None:
+                rows.append(np.repeat(md, 9, axis=0).ravel())
+                cols.append(np.tile(md, (9, 1)).ravel())
+            self._index = (np.concatenate(rows), np.concatenate(cols))
+        return self._index[0], self._index[1], np.concatenate(vals)
+
+    def matrix(self, x, pressure: float, n: int, free: bool = True):
+        """K_n (CSC): over all ``n_dofs`` (``free=False``) or restricted to the free dofs of
+        harmonic n (the axis conditions and, for n = 1, the rigid modes' supports; T^T K T with
+        T the reduction, summed straight into a fixed CSC pattern)."""
+        from scipy.sparse import coo_matrix, csc_matrix
+
+        rows, cols, vals = self._coo(x, pressure, n)
         if not free:
-            return K
-        T = self.reduction(n)
-        return (T.T @ K @ T).tocsc()
+            return coo_matrix((vals, (rows, cols)), shape=(self.n_dofs, self.n_dofs)).tocsc()
+        pt = self._free_pattern(n, rows, cols)
+        data = np.bincount(pt["slot"], vals * pt["sign"], pt["nnz"] + 1)[:-1]
+        return csc_matrix((data, pt["indices"], pt["indptr"]), shape=(pt["n"], pt["n"]))
+
+    def _free_pattern(self, n: int, rows, cols) -> dict:
+        """The CSC pattern of the free dofs of harmonic n and every COO value's slot (dropped
+        values go to one slot past the end) and sign (the n = 1 tie b = -a)."""
+        key = min(n, 2)
+        if key in self._patterns:
+            return self._patterns[key]
+        T = self.reduction(n).tocsr()
+        nf = T.shape[1]
+        f = -np.ones(self.n_dofs, dtype=np.int64)
+        sg = np.zeros(self.n_dofs)
+        r, c = T.nonzero()
+        f[r] = c
+        sg[r] = np.asarray(T[r, c]).ravel()
+        fr, fc = f[rows], f[cols]
+        keep = (fr >= 0) & (fc >= 0)
+        k = fc[keep] * nf + fr[keep]
+        uk, inv = np.unique(k, return_inverse=True)
+        slot = np.full(len(rows), len(uk), dtype=np.intp)
+        slot[keep] = inv.ravel()
+        upper = (uk % nf) <= (uk // nf)
+        pt = dict(slot=slot, sign=sg[rows] * sg[cols], nnz=len(uk), n=nf,
+                  indices=(uk % nf).astype(np.int32),
+                  indptr=np.searchsorted(uk // nf, np.arange(nf + 1)).astype(np.int32),
+                  upper=upper, uindices=(uk[upper] % nf).astype(np.int32),
+                  uindptr=np.searchsorted((uk // nf)[upper], np.arange(nf + 1)).astype(np.int32))
+        self._patterns[key] = pt
+        return pt
 
     # --- conditions ---------------------------------------------------------------------------
     def _axis_and_rigid(self):
@@ -409,8 +458,34 @@ class Harmonic:
         """(unstable modes, the eigenvalue of (K_n, diag(I_u, 0)) nearest zero) from one
         LDL^T of K_n: its inertia, then inverse iteration (SCAN_INVERSE_ITERATIONS solves)."""
         K = self.matrix(x, pressure, n)
-        neg, solve = factor_inertia(K)
+        neg, solve = self._factor(K, n)
         return neg - self.model.np_, nearest_eigenvalue(K, solve, self.nu3_free(n))
+
+    def _factor(self, K, n: int):
+        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per
+        pattern (numeric refactorisations after the first)."""
+        from scipy.sparse import csc_matrix
+
+        from moldgen.simulate.fe import _qdldl
+
+        key = min(n, 2)
+        qd = _qdldl()
+        pt = self._patterns.get(key)
+        if qd is None or pt is None or self._ldl.get(key) is False:
+            return factor_inertia(K)
+        U = csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]), shape=K.shape)
+        try:
+            if key in self._ldl:
+                self._ldl[key].update(U, upper=True)
+            else:
+                self._ldl[key] = qd.Solver(U, upper=True)
+            d = self._ldl[key].factors()[1]
+        except (ValueError, RuntimeError):
+            self._ldl[key] = False
+            return factor_inertia(K)
+        if not (np.all(np.isfinite(d)) and np.all(d != 0)):
+            return factor_inertia(K)
+        return int(np.sum(d < 0)), self._ldl[key].solve
 
     def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
         """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""

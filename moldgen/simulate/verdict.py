@@ -117,8 +117,10 @@ def _limited_by(stopped: str | None) -> str:
 
 def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESSURE_KPA,
              h: float = VERDICT_MESH_MM,
-             progress: Callable[[float], None] | None = None) -> AsBuilt:
-    """The verdict of ``spec``'s moulds as built (see the module docstring)."""
+             progress: Callable[[float], None] | None = None,
+             stability: bool = True) -> AsBuilt:
+    """The verdict of ``spec``'s moulds as built (see the module docstring); ``stability``
+    False: no check against the non-axisymmetric harmonics (the envelope then ignores them)."""
     from moldgen.construction import describe
     from moldgen.simulate.cache import simulate  # cached by spec digest + options
     from moldgen.simulate.material import DEFAULT_MATERIAL, load_material
@@ -128,7 +130,7 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     mat = dataclasses.replace(full, max_stretch=min(full.max_stretch, WORKING_SURFACE_STRETCH))
     # one continuation: volume control to 4 mL, then pressure control to the working pressure
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], then_pressures=[working_pressure_kpa],
-                   material=mat, h=h, progress=progress)
+                   material=mat, h=h, progress=progress, stability=stability)
     points = []
     notes = []
     s4 = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML)
