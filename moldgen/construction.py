@@ -104,10 +104,16 @@ class Layer:
 
 @dataclass(frozen=True)
 class Sheet:
-    """The sheet as placed: its material (with the spec's overrides) and its mid-height."""
+    """The sheet as placed: its material (with the spec's overrides) and its mid-height; a
+    petal sheet (``petals`` > 0) is cut by radial slits, each opened into a gore (a narrow V
+    notch, :func:`petal_gore_mm`), from the rim in to ``petal_root_mm``: stiff radially, it
+    carries no hoop force there (the gores open or close) -- the section FE's orthotropic
+    membrane (moldgen.simulate.fe.Membrane, moldgen.simulate.stability)."""
 
     material: SheetMaterial
     z0_mm: float        #: its lower face (on the cured strain-limiting layer)
+    petals: int = 0
+    petal_root_mm: float = 0.0
 
     @property
     def z_mm(self) -> float:
@@ -121,9 +127,12 @@ class Sheet:
 
     def to_dict(self) -> dict:
         m = self.material
-        return {"material": m.material, "key": m.key, "thickness_mm": m.thickness_mm,
-                "stiffness_n_per_mm": m.stiffness_n_per_mm, "poisson": m.poisson,
-                "z_mm": self.z_mm, "source": m.source}
+        out = {"material": m.material, "key": m.key, "thickness_mm": m.thickness_mm,
+               "stiffness_n_per_mm": m.stiffness_n_per_mm, "poisson": m.poisson,
+               "z_mm": self.z_mm, "source": m.source}
+        if self.petals:
+            out["petals"] = {"count": self.petals, "root_radius_mm": self.petal_root_mm}
+        return out
 
 
 @dataclass(frozen=True)
@@ -198,13 +207,20 @@ def construction(spec) -> Construction:
                             f"(0, {room:g}] mm: the sheet lies in the {film:g} mm bond film "
                             f"and must leave {MIN_FILM_OVER_SHEET_MM:g} mm of silicone over it",
                             "use a thinner sheet (or --strain-limiter none)")
-        sheet = Sheet(mat, pour)
+        sheet = Sheet(mat, pour, petals=int(spec.sheet_petals),
+                      petal_root_mm=(petal_root_mm(spec) if spec.sheet_petals else 0.0))
         layers.append(Layer("sheet", pour, pour + mat.thickness_mm, mat.material,
                             mat.modulus_kpa))
         z = pour + mat.thickness_mm
     layers.append(Layer("bond film", z, spec.h_f, silicone + " (bond batch)", spec.E_s))
     layers.append(Layer("channelled layer", spec.h_f, H, silicone, spec.E_s))
     return Construction(spec.strain_limiter, sheet, tuple(layers), film)
+
+
+def petal_root_mm(spec) -> float:
+    """The radius the petal slits run in to: R_in + petal_root (R - R_in)."""
+    r_in = spec.rin * spec.R
+    return r_in + spec.petal_root * (spec.R - r_in)
 
 
 def floor_stiffness_kpa_mm(spec) -> float:
@@ -231,5 +247,7 @@ def describe(spec) -> str:
     if c.sheet is None:
         return "no sheet (strain-limiting layer of silicone only, the paper as written)"
     m = c.sheet.material
-    return (f"{m.key} sheet ({m.thickness_mm:g} mm, E*t = {m.stiffness_n_per_mm:g} N/mm) "
-            f"laid at z = {c.sheet.z0_mm:g} mm in the bond film")
+    cut = (f", cut into {c.sheet.petals} petals from the rim to r = "
+           f"{c.sheet.petal_root_mm:.3g} mm" if c.sheet.petals else "")
+    return (f"{m.key} sheet ({m.thickness_mm:g} mm, E*t = {m.stiffness_n_per_mm:g} N/mm"
+            f"{cut}) laid at z = {c.sheet.z0_mm:g} mm in the bond film")

@@ -134,6 +134,14 @@ class DesignSpec:
     sheet_thickness: float = _num(0.0, Range(0.0, 10.0, unit="mm"),
                                   "thickness of the sheet, mm (0 = the table's value)",
                                   "--sheet-thickness", "model", default_doc="the table's value")
+    sheet_petals: int = _num(0, Range(0, 48), "petal sheet: the sheet cut into this many radial "
+                             "petals by slits, each opened into a narrow gore, from the rim in "
+                             "to --petal-root (0 = a whole sheet; issue 24: stiff radially, "
+                             "free in hoop, so the floor can take a dome's Gaussian curvature)",
+                             "--sheet-petals", "model", default_doc="0 (a whole sheet)")
+    petal_root: float = _num(0.3, Range(0.05, 0.95), "where the petal slits end, as a "
+                             "fraction of the sheet's radial span from R_in to R (the whole "
+                             "sheet's core or inner ring inside it)", "--petal-root", "model")
 
     # --- fabrication (mm unless noted) ---
     channel_width: float = _num(3.0, Range(C.MIN_CHANNEL_MM, 30.0, unit="mm"),

@@ -358,3 +358,49 @@ def test_sin_block_closed_form_equals_the_general_tangent(name):
     got = mat.tangent_sin_axi(F5, mat.c, p)
     assert np.abs(got - Ass).max() <= 1e-9 * np.abs(Ass).max()
     assert np.abs(Acs).max() == 0.0          # the cos and sin groups do not couple
+
+
+# --- the petal sheet -----------------------------------------------------------------------------
+@pytest.mark.parametrize("N", [6, 8, 12])
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+def test_petal_hoop_factor_is_the_mean_free_part(N, n):
+    """Against the mean square of cos(n Theta + phase) less its mean over each petal, by
+    quadrature over the circumference, least over the phase (the mode picks it)."""
+    from moldgen.simulate.stability import petal_hoop_factor
+
+    th = (np.arange(N * 2000) + 0.5) * 2 * np.pi / (N * 2000)
+    kept = []
+    for phase in np.linspace(0.0, np.pi, 181):
+        f = np.cos(n * th + phase)
+        dev = f - f.reshape(N, -1).mean(axis=1).repeat(2000)
+        kept.append(np.mean(dev ** 2) / 0.5)
+    assert petal_hoop_factor(n, N) == pytest.approx(min(kept), rel=1e-5)
+    assert petal_hoop_factor(0, N) == 0.0 and petal_hoop_factor(n, 0) == 1.0
+
+
+def test_petal_sheet_in_the_section_and_its_n0_tangent():
+    """The petal sheet reaches the FE (no hoop force beyond the root, the whole sheet's inside)
+    and K_0 still reproduces the axisymmetric tangent."""
+    spec = load_template("swimmer", sheet_petals=8, petal_root=0.3)
+    sec = section_from_spec(spec)
+    assert sec.sheet_petals == 8 and sec.sheet_petal_radius == pytest.approx(0.3 * 38.0)
+    msh = mesh_section(sec, 2.0)
+    m = build_model(sec, msh, load_material("marechal-ogden2"))
+    mb = m.membrane
+    e = np.full_like(mb.Rq, -1e-2)
+    _, n_t, k_t = mb.law_t(e)
+    out = mb.Rq > sec.sheet_petal_radius
+    assert out.any() and (~out).any()
+    assert np.all(n_t[out] == 0) and np.all(k_t[out] == 0) and np.all(n_t[~out] < 0)
+    x = np.zeros(m.nu + m.np_)
+    for P in (1.0, 2.0):
+        x, _, _ = newton(m, x, P, rtol=1e-10, max_iter=25)
+    m.mip_start()
+    _, _, cache = m.residual_and_state(x, 2.0)
+    K_axi = m.tangent(cache)
+    H = Harmonic(m)
+    K0 = H.matrix(x, 2.0, 0, free=False)
+    idx = np.concatenate([np.arange(m.nu), H.nu3 + np.arange(m.np_)])
+    K = K0[idx][:, idx][m.free][:, m.free]
+    assert abs(K - K_axi).max() <= 1e-12 * abs(K_axi).max()
+    assert "cut into 8 petals" in __import__("moldgen.construction").construction.describe(spec)

@@ -104,6 +104,8 @@ def build_model(sec: Section, msh: SectionMesh, mat: Material):
     membrane = None
     if sec.sheet_z is not None and len(msh.sheet_nodes) >= 2:
         membrane = (msh.sheet_nodes, sec.sheet_stiffness, sec.sheet_wrinkle_strain)
+        if sec.sheet_petals:
+            membrane += (sec.sheet_petals, sec.sheet_petal_radius)
     return Model(msh.p, msh.t, mat, modulus=msh.modulus, axis_fixed=sec.R_in == 0.0,
                  fix_uz_node=fix, membrane=membrane)
 

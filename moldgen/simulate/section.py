@@ -60,6 +60,10 @@ class Section:
     sheet_poisson: float = 0.0
     sheet_wrinkle_strain: float = 0.0
     sheet_key: str = "none"
+    #: a petal sheet (moldgen.construction.Sheet): petal count (0: a whole sheet) and the
+    #: radius the slits run in to
+    sheet_petals: int = 0
+    sheet_petal_radius: float = 0.0
 
     @property
     def H(self) -> float:
@@ -100,7 +104,9 @@ class Section:
                           {"key": self.sheet_key, "z_mm": self.sheet_z,
                            "stiffness_n_per_mm": self.sheet_stiffness / 1e3,
                            "poisson": self.sheet_poisson,
-                           "wrinkle_strain": self.sheet_wrinkle_strain}),
+                           "wrinkle_strain": self.sheet_wrinkle_strain,
+                           "petals": self.sheet_petals,
+                           "petal_root_mm": self.sheet_petal_radius}),
                 "ring_channel_volume_ml": self.ring_volume_ml(),
                 "layout_channel_volume_ml": self.layout_volume_ml,
                 "spiral_turns": self.turns}
@@ -137,7 +143,8 @@ def section_from_spec(spec, *, channel_face: str = "bonded", bond: float | None 
                             f"{m.key} sheet lies in the bond film)")
         extra = dict(sheet_z=sheet.z_mm, sheet_stiffness=sheet.stiffness_kpa_mm,
                      sheet_poisson=m.poisson, sheet_wrinkle_strain=m.wrinkle_strain(spec.E_s),
-                     sheet_key=m.key)
+                     sheet_key=m.key, sheet_petals=sheet.petals,
+                     sheet_petal_radius=sheet.petal_root_mm)
     return Section(R=spec.R, R_in=spec.R_in, h_f=cast_f, bond=bond, h_s=spec.h_s,
                    ring_r=ring_r, width=lay.width, h_c=lay.h_c, tan_theta=lay.tan_theta,
                    r_mid=lay.r_mid, channel_face=channel_face, top_roof=top_roof,

@@ -65,12 +65,17 @@ def petal_hoop_factor(n: int, petals: int) -> float:
     """The fraction of the full sheet's hoop stiffness a petal sheet keeps for harmonic n:
     each petal (angular width 2 pi / N, bonded to the silicone) follows the hoop strain
     cos(n Theta) but its mean over the petal is free (the gore beside it opens or closes), so it
-    is strained by the deviation from that mean: 1 - sinc^2(n pi / N) of the mean square
-    (n < N), and 0 for n = 0 (the axisymmetric state: the petals' hoop force is zero)."""
-    if n == 0 or petals <= 0:
-        return 0.0 if n == 0 and petals > 0 else 1.0
+    is strained by the deviation from that mean: of the mean square, 1 - sinc^2(n pi / N), or,
+    when 2n is a multiple of N (the petal means then depend on the mode's phase against the
+    petals), its least value over the phase, 1 - 2 sinc^2(n pi / N); 0 for n = 0 (the
+    axisymmetric state: the petals' hoop force is zero)."""
+    if petals <= 0:
+        return 1.0
+    if n == 0:
+        return 0.0
     x = n * math.pi / petals
-    return 1.0 - (math.sin(x) / x) ** 2
+    s2 = (math.sin(x) / x) ** 2
+    return 1.0 - s2 * (2.0 if (2 * n) % petals == 0 else 1.0)
 
 
 class Harmonic:
@@ -459,7 +464,14 @@ class Harmonic:
         LDL^T of K_n: its inertia, then inverse iteration (SCAN_INVERSE_ITERATIONS solves)."""
         K = self.matrix(x, pressure, n)
         neg, solve = self._factor(K, n)
-        return neg - self.model.np_, nearest_eigenvalue(K, solve, self.nu3_free(n))
+        k = neg - self.model.np_
+        mu = nearest_eigenvalue(K, solve, self.nu3_free(n))
+        if k > 0 and mu > 0:      # the negative one is not the nearest: ask ARPACK for it
+            try:
+                mu = min(mu, lowest_eigenvalue(K, self.nu3_free(n), k=min(k + 3, 8)))
+            except Exception:     # noqa: BLE001 -- keep the inertia's verdict
+                pass
+        return k, mu
 
     def _factor(self, K, n: int):
         """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per
