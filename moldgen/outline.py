@@ -3,7 +3,8 @@
 The sheet (:mod:`moldgen.construction`) is cut to the size the bottom mould's nest locates
 (:func:`moldgen.geometry.nest.sheet_plan`): a disk, or for an annulus (gripper) design a ring
 with its cut-out. Both files draw the cut lines as true circles (no polygon), centred on the
-origin, in millimetres, with a **check dimension**: a SCALE_BAR_MM bar with end ticks and the
+origin, in millimetres (a petal sheet adds its gores: closed polygons on the cut layer), with
+a **check dimension**: a SCALE_BAR_MM bar with end ticks and the
 cut diameters as text, so that a maker can measure the print with a ruler before cutting (a
 printer set to "fit to page" shrinks it). A centre cross helps cut a ring concentric.
 
@@ -33,11 +34,40 @@ def file_names(design: str) -> dict[str, str]:
     return {"svg": f"{design}-sheet_outline.svg", "dxf": f"{design}-sheet_outline.dxf"}
 
 
+#: Points per gore edge (a polyline: the gore's edges are curved).
+GORE_POINTS = 24
+
+
+def gores(plan: SheetPlan) -> list[list[tuple[float, float]]]:
+    """A petal sheet's gores as closed polygons (x, y), y upward: for petal boundary k at angle
+    2 pi k / N, from the root point out along both edges, half the gore width w(r) each side
+    of the boundary (moldgen.geometry.volumes.petal_gore_width), to the rim and back."""
+    import math
+
+    if not plan.petals:
+        return []
+    out = []
+    r0, R = plan.petal_root_mm, plan.radius_mm
+    rs = [r0 + (R - r0) * i / (GORE_POINTS - 1) for i in range(GORE_POINTS)]
+    for k in range(plan.petals):
+        th = 2.0 * math.pi * k / plan.petals
+        left, right = [], []
+        for r in rs:
+            half = 0.5 * plan.gore_width_mm(r) / r
+            left.append((r * math.cos(th + half), r * math.sin(th + half)))
+            right.append((r * math.cos(th - half), r * math.sin(th - half)))
+        out.append(left + right[::-1][:-1])
+    return out
+
+
 def _labels(plan: SheetPlan) -> list[str]:
     out = ["cut on the lines", f"sheet: {plan.material}, {plan.thickness_mm:g} mm",
            f"outer diameter {2 * plan.radius_mm:.2f} mm"]
     if plan.hole_radius_mm > 0:
         out.append(f"hole diameter {2 * plan.hole_radius_mm:.2f} mm (cut out)")
+    if plan.petals:
+        out.append(f"{plan.petals} petals: cut out the {plan.petals} gores (slits opened to "
+                   f"{plan.gore_rim_mm:.2f} mm at the rim) in to r = {plan.petal_root_mm:.2f} mm")
     out.append(f"check: the bar is {SCALE_BAR_MM:g} mm; print at 100 % (actual size)")
     return out
 
@@ -83,6 +113,10 @@ def svg_bytes(plan: SheetPlan, title: str) -> bytes:
     for r in _circles(plan):
         out.append(f'  <circle class="cut" cx="0" cy="0" r="{r:.4f}" fill="none" '
                    f'stroke="black" stroke-width="{STROKE_MM:g}"/>')
+    for g in gores(plan):
+        pts = " ".join(f"{x:.4f},{-y:.4f}" for x, y in g)
+        out.append(f'  <polygon class="cut gore" points="{pts}" fill="none" stroke="black" '
+                   f'stroke-width="{STROKE_MM:g}"/>')
     for (a, b, c, d) in _cross(plan):
         out.append(f'  <line class="centre" x1="{a:.4f}" y1="{-b:.4f}" x2="{c:.4f}" '
                    f'y2="{-d:.4f}" stroke="grey" stroke-width="{STROKE_MM:g}"/>')
@@ -116,6 +150,10 @@ def dxf_bytes(plan: SheetPlan, title: str) -> bytes:
     for r in _circles(plan):
         ents += [(0, "CIRCLE"), (8, "CUT"), (10, "0.0"), (20, "0.0"), (30, "0.0"),
                  (40, f"{r:.6f}")]
+    for g in gores(plan):
+        for (a, b), (c, d) in zip(g, g[1:] + g[:1]):
+            ents += [(0, "LINE"), (8, "CUT"), (10, f"{a:.6f}"), (20, f"{b:.6f}"), (30, "0.0"),
+                     (11, f"{c:.6f}"), (21, f"{d:.6f}"), (31, "0.0")]
     for (a, b, c, d) in _cross(plan) + _bar(bar_y):
         ents += [(0, "LINE"), (8, "CHECK"), (10, f"{a:.6f}"), (20, f"{b:.6f}"), (30, "0.0"),
                  (11, f"{c:.6f}"), (21, f"{d:.6f}"), (31, "0.0")]

@@ -120,7 +120,18 @@ class Bench:
                 "at the bottom layer's fill level"
                 + (" and outside the core" if sh["hole_radius_mm"] else "")
                 + f", so the sheet drops in flat and the nest keeps it concentric within "
-                f"{sh['clearance_mm']:g} mm.")
+                f"{sh['clearance_mm']:g} mm."
+                + (self._petal_cut_text(sh["petals"]) if sh.get("petals") else ""))
+
+    @staticmethod
+    def _petal_cut_text(pt: dict) -> str:
+        return (f" Petal sheet: then cut out the {pt['count']} gores drawn on the outline (narrow "
+                f"V notches, {pt['gore_rim_mm']:.2f} mm wide at the rim, closing to a point at "
+                f"r = {pt['root_radius_mm']:.2f} mm): the petals between them carry the sheet's "
+                "radial stiffness but no hoop force, so the floor can shorten round its "
+                f"circumference as a dome needs (issue 24; the gores are opened for phi = "
+                f"{pt['gore_design_phi_deg']:g} deg before neighbouring petals touch). Keep the "
+                "centre whole.")
 
     def _casting_steps(self) -> list[str]:
         """Mix, pour by weight to the fill levels, degas in the mould, cure."""
@@ -198,7 +209,9 @@ class Bench:
             "Lay the sheet once the bottom layer has cured (tack-free): leave it in its mould, "
             f"lower the cut sheet flat into the nest onto it, inside the nest wall{core}, and "
             "smooth it down from the centre out. It lies on the cured layer at the fill level "
-            f"(z = {sh['z0_mm']:.2f} mm in the mould).",
+            f"(z = {sh['z0_mm']:.2f} mm in the mould)."
+            + (" A petal sheet: lay the petals flat with their gores open (no petal over "
+               "another); the bond film fills the gores." if sh.get("petals") else ""),
             f"Bond film over the sheet, one batch within the pot life (timing table below: "
             f"~{b.film_total_min:g} of {C.ECOFLEX_0050_POT_LIFE_MIN:g} min): mix a fresh batch, "
             f"degas it in the cup, and with the mould on the tared scale pour {b.film_g:.1f} g "

@@ -115,6 +115,15 @@ class SheetPlan:
     z0_mm: float
     thickness_mm: float
     material: str
+    #: a petal sheet (moldgen.construction.Sheet): N radial slits from the rim in to
+    #: petal_root_mm, each opened into a gore of width gore_rim_mm at the rim (0: a whole sheet)
+    petals: int = 0
+    petal_root_mm: float = 0.0
+    gore_rim_mm: float = 0.0
+
+    def gore_width_mm(self, r) -> float:
+        """The gore's width at radius r (see :data:`PETAL_GORE_PHI_DEG`)."""
+        return petal_gore_width(r, self.petal_root_mm, self.radius_mm, self.petals)
 
     @property
     def z1_mm(self) -> float:
@@ -132,7 +141,29 @@ class SheetPlan:
                 "core_locator_radius_mm": self.core_locator_radius_mm,
                 "z0_mm": self.z0_mm, "z1_mm": self.z1_mm, "thickness_mm": self.thickness_mm,
                 "area_mm2": self.area_mm2, "material": self.material,
-                "locator": "nest wall" + (" and core" if self.hole_radius_mm else "")}
+                "locator": "nest wall" + (" and core" if self.hole_radius_mm else ""),
+                "petals": ({"count": self.petals, "root_radius_mm": self.petal_root_mm,
+                            "gore_rim_mm": self.gore_rim_mm,
+                            "gore_design_phi_deg": PETAL_GORE_PHI_DEG}
+                           if self.petals else None)}
+
+
+#: The doming angle the petal gores are opened for, deg: the paper's working range (41-51 deg at
+#: 30 kPa) with margin. A gore is the hoop length a petal bent into a meridian of uniform
+#: curvature kappa = phi / (R - r_root) from the flat core gives up: at radius r,
+#: w(r) = (2 pi / N) ((r - r_root) - sin(kappa (r - r_root)) / kappa), so that neighbouring
+#: petals do not press on each other before that angle (the section FE takes them free in hoop).
+PETAL_GORE_PHI_DEG = 60.0
+
+
+def petal_gore_width(r, r_root: float, R: float, petals: int) -> float:
+    """The gore width (mm) at radius r of a petal sheet (see PETAL_GORE_PHI_DEG)."""
+    if petals <= 0 or r <= r_root:
+        return 0.0
+    L = R - r_root
+    k = math.radians(PETAL_GORE_PHI_DEG) / L
+    s = r - r_root
+    return 2.0 * math.pi / petals * (s - math.sin(k * s) / k)
 
 
 def sheet_plan(spec) -> SheetPlan | None:
@@ -150,11 +181,15 @@ def sheet_plan(spec) -> SheetPlan | None:
     drop = C.BOND_FILM_MM * td  # the drafted walls at the fill level, a film below the seat
     wall = spec.R + C.NEST_CLEARANCE_MM - drop
     core = spec.R_in - C.NEST_CLEARANCE_MM + drop if spec.is_annulus else 0.0
-    return SheetPlan(radius_mm=wall - SHEET_CLEARANCE_MM,
+    radius = wall - SHEET_CLEARANCE_MM
+    return SheetPlan(radius_mm=radius,
                      hole_radius_mm=core + SHEET_CLEARANCE_MM if spec.is_annulus else 0.0,
                      clearance_mm=SHEET_CLEARANCE_MM, locator_radius_mm=wall,
                      core_locator_radius_mm=core, z0_mm=fill,
-                     thickness_mm=sheet.material.thickness_mm, material=sheet.material.material)
+                     thickness_mm=sheet.material.thickness_mm, material=sheet.material.material,
+                     petals=sheet.petals, petal_root_mm=sheet.petal_root_mm,
+                     gore_rim_mm=petal_gore_width(radius, sheet.petal_root_mm, radius,
+                                                  sheet.petals))
 
 
 def bond_film_cast(spec) -> float:
