@@ -43,7 +43,8 @@ CACHE_FORMAT = 2
 #: The modules whose source determines a simulation's result (relative to the package).
 CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/section.py",
                 "simulate/crossing.py", "simulate/material.py", "simulate/stability.py",
-                "simulate/bifurcation.py", "construction.py",
+                "simulate/harmonic_terms.py", "simulate/spectrum.py",
+                "simulate/stability_const.py", "simulate/bifurcation.py", "construction.py",
                 "geometry/layout.py", "constants.py", "spec.py")
 _OFF = ("off", "0", "none", "no", "false")
 

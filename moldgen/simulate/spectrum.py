@@ -1,0 +1,90 @@
+"""Inertia and the eigenvalue nearest zero of a symmetric sparse matrix (one LDL^T), for the
+harmonic stability analysis (moldgen.simulate.stability)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: inverse iterations for the eigenvalue nearest zero (the critical one is well separated:
+#: the next is typically >10x larger near a crossing)
+SCAN_INVERSE_ITERATIONS = 8
+
+
+def factor_inertia(K):
+    """(negative pivots, solve) of one LDL^T of the symmetric K (see :func:`inertia`)."""
+    from scipy.sparse import triu
+    from scipy.sparse.linalg import splu
+
+    from moldgen.simulate.fe import _qdldl
+
+    qd = _qdldl()
+    if qd is not None:
+        try:
+            f = qd.Solver(triu(K, format="csc"), upper=True)
+            d = f.factors()[1]
+            if np.all(np.isfinite(d)) and np.all(d != 0):
+                return int(np.sum(d < 0)), f.solve
+        except (ValueError, RuntimeError):
+            pass
+    lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options=dict(SymmetricMode=True))
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
+    return int(np.sum(lu.U.diagonal() < 0)), lu.solve
+
+
+def nearest_eigenvalue(K, solve, nu_free: int, iters: int | None = None) -> float:
+    """The eigenvalue nearest zero of the pencil (K, M), M = identity on the first
+    ``nu_free`` dofs: inverse iteration v <- K^-1 M v and the Rayleigh quotient."""
+    iters = SCAN_INVERSE_ITERATIONS if iters is None else iters
+    mask = np.zeros(K.shape[0])
+    mask[:nu_free] = 1.0
+    v = mask * np.random.default_rng(0).standard_normal(K.shape[0])
+    for _ in range(iters):
+        w = solve(mask * v)
+        v = w / np.linalg.norm(mask * w)
+    return float(v @ (K @ v)) / float(v @ (mask * v))
+
+
+def inertia(K) -> tuple[int, int]:
+    """(negative, positive) pivot counts of a symmetric sparse K by an LDL^T without pivoting
+    under a fill-reducing symmetric ordering: QDLDL (AMD ordering; D of its factors) or, without
+    qdldl or on a zero pivot, SuperLU with diag_pivot_thresh = 0 in symmetric mode (the pivots
+    are U's diagonal). Sylvester's law makes the counts K's inertia."""
+    from scipy.sparse import triu
+    from scipy.sparse.linalg import splu
+
+    from moldgen.simulate.fe import _qdldl
+
+    qd = _qdldl()
+    if qd is not None:
+        try:
+            d = qd.Solver(triu(K, format="csc"), upper=True).factors()[1]
+            if np.all(np.isfinite(d)) and np.all(d != 0):
+                return int(np.sum(d < 0)), int(np.sum(d > 0))
+        except (ValueError, RuntimeError):
+            pass
+    lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options=dict(SymmetricMode=True))
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
+    d = lu.U.diagonal()
+    return int(np.sum(d < 0)), int(np.sum(d > 0))
+
+
+def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0) -> float:
+    """The algebraically lowest of the ``k`` eigenvalues nearest ``sigma`` of the pencil
+    (K, M), M = identity on the first ``nu_free`` (displacement) dofs and 0 on the pressure
+    ones -- the eigenvalues of K's displacement Schur complement."""
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import LinearOperator, eigsh, splu
+
+    nf = K.shape[0]
+    mdiag = np.zeros(nf)
+    mdiag[:nu_free] = 1.0
+    M = diags(mdiag).tocsc()
+    lu = splu((K - sigma * M).tocsc())
+    op = LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+    vals = eigsh(K, k=k, M=M, sigma=sigma, OPinv=op, which="LM", return_eigenvectors=False,
+                 tol=1e-8)
+    return float(np.min(vals))
