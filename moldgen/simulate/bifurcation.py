@@ -30,8 +30,10 @@ from moldgen.simulate.stability import HARMONICS, Harmonic
 #: a bracket of the critical point narrower than this (relative, in the segment's load) is
 #: interpolated without further Newton solves
 SCAN_LOAD_RTOL = 0.02
-#: at most this many Newton solves to narrow one harmonic's bracket
+#: at most this many Newton solves to narrow the first critical harmonic's bracket, and the
+#: others' (after the states the first one's solves added)
 SCAN_REFINE = 3
+SCAN_REFINE_OTHERS = 1
 
 
 @dataclass(frozen=True)
@@ -56,21 +58,37 @@ def _interp(a: PathState, b: PathState, t: float) -> dict:
     return {k: float((1 - t) * getattr(a, k) + t * getattr(b, k)) for k in _KEYS}
 
 
-def scan(prob, states: list[PathState], harmonics=HARMONICS) -> dict:
+def unstable_harmonics(H: Harmonic, state: PathState, harmonics=HARMONICS,
+                       cache: dict | None = None, k: int = -1) -> list[int]:
+    """The harmonics against which ``state`` is unstable (``cache``: the tests, keyed by
+    (k, n), for :func:`scan` to reuse)."""
+    out = []
+    for n in harmonics:
+        res = H.test(state.x, state.pressure_kpa, n)
+        if cache is not None:
+            cache[k, n] = res
+        if res[0] > 0:
+            out.append(n)
+    return out
+
+
+def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None = None,
+         known: dict | None = None) -> dict:
     """``{"harmonics": {n: None | {pressure_kpa, input_volume_ml, phi_deg, ...}}, "first":
     None | {..., "n"}, "states": k, "tested": m, "method": str}`` along ``states`` (the first
-    one the unloaded state)."""
-    H = Harmonic(prob.model)
-    cache: dict = {}
+    one the unloaded state); ``H`` and ``known`` (tests already made, keyed by (state index,
+    n)) may be passed in."""
+    H = Harmonic(prob.model) if H is None else H
+    states = list(states)
+    cache: dict = {(id(states[k]), n): v for (k, n), v in (known or {}).items()}
 
-    def test(k: int, n: int) -> tuple[int, float]:
-        if (k, n) not in cache:
-            st = states[k]
-            cache[k, n] = H.test(st.x, st.pressure_kpa, n)
-        return cache[k, n]
+    def test(st: PathState, n: int) -> tuple[int, float]:
+        if (id(st), n) not in cache:
+            cache[id(st), n] = H.test(st.x, st.pressure_kpa, n)
+        return cache[id(st), n]
 
     def unstable(k: int, n: int) -> bool:
-        return test(k, n)[0] > 0
+        return test(states[k], n)[0] > 0
 
     last = len(states) - 1
     lo = {n: 0 for n in harmonics}
@@ -88,43 +106,50 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS) -> dict:
                         hi[n] = k
                     else:
                         lo[n] = k
-    tested = len(cache)
-    out = {}
-    for n in harmonics:
-        if n in hi:
-            a, b = states[lo[n]], states[hi[n]]
-            out[n] = _interp(a, b, _zero(test(lo[n], n)[1], test(hi[n], n)[1]))
-        else:
-            out[n] = None
+    brackets = {n: (states[lo[n]], states[hi[n]]) for n in hi}
+    out = {n: None for n in harmonics}
+    for n, (a, b) in brackets.items():
+        out[n] = _interp(a, b, _zero(test(a, n)[1], test(b, n)[1]))
     first = None
-    found = [n for n in harmonics if out[n] is not None]
-    if found:
+    if brackets:
         # the first along the path (by input volume, which grows along every run; the
-        # pressure may fall past a limit point) narrowed to SCAN_LOAD_RTOL, the others by one
-        # Newton solve
-        n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
-        for n in found:
-            out[n] = _locate(prob, H, states[lo[n]], states[hi[n]], n, test(lo[n], n)[1],
-                             test(hi[n], n)[1], refine=SCAN_REFINE if n == n0 else 1)
-        n0 = min(found, key=lambda n: out[n]["input_volume_ml"])
+        # pressure may fall past a limit point) narrowed to SCAN_LOAD_RTOL by Newton solves;
+        # the others from the states those solves add (tested) and one Newton solve
+        n0 = min(brackets, key=lambda n: out[n]["input_volume_ml"])
+        added: list[PathState] = []
+        out[n0] = _locate(prob, H, *brackets[n0], n0, test, SCAN_REFINE, added)
+        for n, (a, b) in brackets.items():
+            if n == n0:
+                continue
+            inside = sorted((st for st in added
+                             if a.input_volume_ml < st.input_volume_ml < b.input_volume_ml),
+                            key=lambda st: st.input_volume_ml)
+            for st in inside:
+                if test(st, n)[0] > 0:
+                    b = st
+                    break
+                a = st
+            out[n] = _locate(prob, H, a, b, n, test, SCAN_REFINE_OTHERS, added)
+        n0 = min(brackets, key=lambda n: out[n]["input_volume_ml"])
         first = dict(out[n0], n=n0)
     return {"harmonics": {str(n): v for n, v in out.items()}, "first": first,
-            "states": len(states), "tested": tested,
+            "states": len(states), "tested": len(cache),
             "method": "inertia of the harmonic tangent K_n (LDL^T) at the run's converged "
                       "states, bisection, then the zero of K_n's eigenvalue nearest zero "
-                      "(inverse iteration) interpolated between the two states around it "
-                      "(the first critical point: narrowed by Newton solves)"}
+                      "(inverse iteration) interpolated between the two states around it, "
+                      "narrowed by Newton solves"}
 
 
-def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, mu_a: float,
-            mu_b: float, refine: int = SCAN_REFINE) -> dict:
-    """The critical point of harmonic n between the stable state a and the unstable b (their
-    eigenvalues mu_a > 0 > mu_b), narrowed by Newton solves at the estimate: by pressure
-    control at the pressure where the line through the two eigenvalues crosses zero (the
-    eigenvalue is close to linear in the pressure) while the pressure rises along the
-    segment, else by volume control at the input volume."""
+def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, test, refine: int,
+            added: list) -> dict:
+    """The critical point of harmonic n between the stable state a and the unstable b,
+    narrowed by Newton solves at the estimate: by pressure control at the pressure where the
+    line through their eigenvalues (``test``) crosses zero (the eigenvalue is close to linear
+    in the pressure) while the pressure rises along the segment, else by volume control at the
+    input volume. The states solved are appended to ``added``."""
     import dataclasses
 
+    mu_a, mu_b = test(a, n)[1], test(b, n)[1]
     for _ in range(refine):
         t = _zero(mu_a, mu_b)
         by_p = b.pressure_kpa > a.pressure_kpa
@@ -146,7 +171,8 @@ def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, mu_a: float,
         stp = p.step(xm, Pm)
         mid = PathState(xm, Pm, load, ctrl, stp.input_volume_ml, stp.phi_deg,
                         stp.dome_height_mm, stp.cavity_volume_ml)
-        k, mu_m = H.test(xm, Pm, n)
+        added.append(mid)
+        k, mu_m = test(mid, n)
         if k <= 0:
             a, mu_a = mid, mu_m
         else:

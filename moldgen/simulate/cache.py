@@ -83,7 +83,7 @@ def _material_key(material) -> dict:
 
 def cache_key(spec, *, pressures=None, volumes=None, material=None, h=C.SIM_DEFAULT_H_MM,
               channel_face="bonded", bond=None, top_roof=None, then_pressures=None,
-              stability=True) -> str:
+              stability=True, stop_at_bifurcation=False) -> str:
     """The cache key of a simulation (hex)."""
     import moldgen
     from moldgen.simulate.material import DEFAULT_MATERIAL
@@ -99,7 +99,8 @@ def cache_key(spec, *, pressures=None, volumes=None, material=None, h=C.SIM_DEFA
                        "h": float(h), "channel_face": channel_face,
                        "bond": None if bond is None else float(bond),
                        "top_roof": None if top_roof is None else float(top_roof),
-                       "stability": bool(stability)},
+                       "stability": bool(stability),
+                       "stop_at_bifurcation": bool(stop_at_bifurcation)},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
@@ -136,7 +137,8 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
              h: float = C.SIM_DEFAULT_H_MM, channel_face: str = "bonded",
              bond: float | None = None, top_roof: float | None = None,
              progress: Callable[[float], None] | None = None,
-             then_pressures: Sequence[float] | None = None, stability: bool = True):
+             then_pressures: Sequence[float] | None = None, stability: bool = True,
+             stop_at_bifurcation: bool = False):
     """:func:`moldgen.simulate.run.simulate` through the cache (see the module docstring)."""
     from moldgen.simulate import run
     from moldgen.simulate.material import DEFAULT_MATERIAL
@@ -144,7 +146,8 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     material = DEFAULT_MATERIAL if material is None else material
     opts = dict(pressures=pressures, volumes=volumes, material=material, h=h,
                 channel_face=channel_face, bond=bond, top_roof=top_roof,
-                then_pressures=then_pressures, stability=stability)
+                then_pressures=then_pressures, stability=stability,
+                stop_at_bifurcation=stop_at_bifurcation)
     root = cache_dir()
     if root is None:
         return run.simulate(spec, progress=progress, **opts)

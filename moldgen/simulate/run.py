@@ -656,14 +656,17 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
              bond: float | None = None, top_roof: float | None = None,
              progress: Callable[[float], None] | None = None,
              then_pressures: Sequence[float] | None = None,
-             stability: bool = True) -> Simulation:
+             stability: bool = True, stop_at_bifurcation: bool = False) -> Simulation:
     """Run the section FE of ``spec`` through the requested pressures (kPa) or input volumes
     (mL); see the module docstring. ``then_pressures`` (with ``volumes``): having reached the
     last volume, the same continuation goes on under pressure control through these
     pressures (those above the pressure reached), each an exact pressure-controlled solve
     (control "volume+pressure": the as-built verdict's one run). ``stability``: scan the
     converged states for the first critical point of the harmonics n = 1-4
-    (:mod:`moldgen.simulate.bifurcation`; ``Simulation.stability``)."""
+    (:mod:`moldgen.simulate.bifurcation`; ``Simulation.stability``). ``stop_at_bifurcation``
+    (with ``then_pressures``): if the state at the last volume is already unstable, the run
+    stops there instead of going on under pressure (the as-built verdict's envelope ends at
+    the first critical point anyway)."""
     from moldgen.simulate.fe import newton
 
     if (pressures is None) == (volumes is None):
@@ -688,17 +691,32 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         half = (lambda f: progress(0.5 * f)) if progress else None
         rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
         path = _continuation(prob, targets, half)
+        H, known = None, None
+        if not path.stopped and stability and stop_at_bifurcation:
+            from moldgen.simulate.bifurcation import unstable_harmonics
+            from moldgen.simulate.stability import Harmonic
+
+            H, known = Harmonic(model), {}
+            k = len(path.states) - 1
+            bad = unstable_harmonics(H, path.states[k], cache=known, k=k)
+            if bad:
+                path.stopped = (f"bifurcation: the axisymmetric state at V_in = "
+                                f"{path.states[k].input_volume_ml:.4g} mL (P = {path.P:.4g} kPa) "
+                                f"is unstable against the harmonic(s) n = "
+                                f"{', '.join(map(str, bad))}: the run does not go on under "
+                                "pressure")
         if not path.stopped:
             path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
                                             path, then, rest)
         control = "volume+pressure"
     else:
         path = _continuation(prob, targets, progress)
+        H, known = None, None
     stab = None
     if stability:
         from moldgen.simulate.bifurcation import scan
 
-        stab = scan(prob, path.states)
+        stab = scan(prob, path.states, H=H, known=known)
     return Simulation(spec=spec, section=sec, material=mat, mesh=mesh_info, control=control,
                       steps=tuple(path.steps), stopped=path.stopped, limit_point=path.limit,
                       snaps=tuple(path.snaps),

@@ -144,6 +144,22 @@ class Harmonic(WallAndSheet):
             Bs[j, 2], Bs[j, 3] = dphi[s, 0], dphi[s, 1]
         return Bc, Bs
 
+    def _Bt(self, n: int):
+        """The B's of harmonic n in the batched layouts: (e, q, k, 18) and, weighted by the
+        quadrature, (e, 18, q k); and the cos group's (18, 5, e, q)."""
+        key = ("t", n)
+        if key not in self._Bcache:
+            w = self.model._dxr
+            ne, nq = w.shape
+            Bt, Bwt = [], []
+            for B, k in zip(self._B(n), (5, 4)):
+                b = np.ascontiguousarray(B.transpose(2, 3, 1, 0))
+                Bt.append(b)
+                Bwt.append(np.ascontiguousarray(
+                    (b * w[:, :, None, None]).reshape(ne, nq * k, 18).transpose(0, 2, 1)))
+            self._Bcache[key] = (Bt, Bwt, self._B(n)[0])
+        return self._Bcache[key]
+
     def _blocks(self, x):
         """The material tangent's cos block A5 (5, 5, e, q), sin block (4, 4, e, q) and cof's
         cos group (5, e, q) at the base state (closed forms: Material.stress_tangent_axi and
@@ -174,17 +190,14 @@ class Harmonic(WallAndSheet):
         """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
         m = self.model
         Acc, Ass, cof5 = self.material_state(x)
-        Bc, Bs = self._B(n)
-        w = m._dxr
-        ne, nq = w.shape
+        Bt, Bwt, Bc = self._Bt(n)
+        ne, nq = m._dxr.shape
         kuu = 0.0
-        for B, A, k in ((Bc, Acc, 5), (Bs, Ass, 4)):
-            Bt = np.ascontiguousarray(B.transpose(2, 3, 1, 0))          # (e, q, k, 18)
-            TB = np.matmul(A, Bt)                                        # (e, q, k, 18)
-            Bw = (Bt * w[:, :, None, None]).reshape(ne, nq * k, 18)
-            kuu = kuu + np.matmul(Bw.transpose(0, 2, 1), TB.reshape(ne, nq * k, 18))
+        for B, BwT, A, k in ((Bt[0], Bwt[0], Acc, 5), (Bt[1], Bwt[1], Ass, 4)):
+            TB = np.matmul(A, B)                                          # (e, q, k, 18)
+            kuu = kuu + np.matmul(BwT, TB.reshape(ne, nq * k, 18))
         kuu = kuu.transpose(1, 2, 0)
-        bc = np.einsum("iaeq,aeq,eq->eqi", Bc, cof5, w)
+        bc = np.einsum("iaeq,aeq,eq->eqi", Bc, cof5, m._dxr)
         kup = np.matmul(bc.transpose(0, 2, 1), m._Nt).transpose(1, 2, 0)
         if m._kpp is None:
             m._kpp = -np.einsum("ieq,jeq,eq->ije", m._Ndx, m._N, 1.0 / m.K)

@@ -130,7 +130,8 @@ def as_built(spec, *, material=None, working_pressure_kpa: float = WORKING_PRESS
     mat = dataclasses.replace(full, max_stretch=min(full.max_stretch, WORKING_SURFACE_STRETCH))
     # one continuation: volume control to 4 mL, then pressure control to the working pressure
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], then_pressures=[working_pressure_kpa],
-                   material=mat, h=h, progress=progress, stability=stability)
+                   material=mat, h=h, progress=progress, stability=stability,
+                   stop_at_bifurcation=stability)
     points = []
     notes = []
     s4 = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML)
