@@ -112,12 +112,49 @@ def section(data=None) -> str:
                f"{min(r['axi'].max_pressure_kpa for r in pet):.3g}-"
                f"{max(r['axi'].max_pressure_kpa for r in pet):.3g} kPa "
                f"({pet[0]['axi'].limited_by})" if pet else "") + ".")
+    lines += [plate_section()]
     lines += ["", "The petal count barely matters: within a petal the hoop stiffness is still "
               "three orders above the silicone's, so what counts is that the petals carry no "
-              "hoop force between them (beyond the root). The whole sheet's critical rim angle "
-              "lies below the plate estimate (4 deg for the swimmer, `predict`'s bifurcation "
-              "warning): under channel pressure the curvature concentrates at the rim rather "
-              "than being uniform.", "", END]
+              "hoop force between them (beyond the root). The plate estimate and the FE name the "
+              "same thing (the rim angle where the dome is left) under different assumptions "
+              "(docs/simulate.md, 'The plate estimate and the FE'): a uniform curvature and a "
+              "sheet stiff in compression against channel pressure, whose curvature gathers at "
+              "the rim, and a sheet that wrinkles. No construction here reaches the swimmer's "
+              "30 kPa working pressure: every envelope ends below it (ballooning or the limit "
+              "point) with or without the stability check.", "", END]
+    return "\n".join(lines) + "\n"
+
+
+def plate_rows():
+    """Swimmer, per strain limiter: the plate estimate's critical rim angle (predict: phi /
+    bifurcation_ratio) and the FE's first critical point."""
+    from moldgen.model.api import predict
+    from moldgen.simulate.verdict import as_built
+
+    out = []
+    for lim in ("none", "paper", "fibreglass", "silk"):
+        spec = load_template("swimmer", strain_limiter=lim)
+        p = predict(spec)
+        v = as_built(spec)
+        out.append(dict(limiter=lim, plate=abs(p.phi_deg_composite) / p.bifurcation_ratio,
+                        first=(v.stability or {}).get("first"), env=v.envelope,
+                        phi_end=v.point("working").phi_deg))
+    return out
+
+
+def plate_section(data=None) -> str:
+    data = plate_rows() if data is None else data
+    lines = ["", "### The plate estimate beside the FE (swimmer)", "",
+             "`predict`'s warning (Masters & Salamon / Freund, uniform curvature, the sheet stiff "
+             "in compression) against the FE's first critical point (channel pressure, the "
+             "sheet's tension-field law):", "",
+             "| strain limiter | plate phi_c deg | FE: n, P_c kPa, phi_c deg |", "|---|---|---|"]
+    for r in data:
+        f = r["first"]
+        fe = (f"n = {f['n']}, {f['pressure_kpa']:.3g} kPa, {f['phi_deg']:.3g} deg" if f else
+              f"none to the envelope's end ({r['env'].max_pressure_kpa:.3g} kPa, phi "
+              f"{r['phi_end']:+.3g} deg, {r['env'].limited_by})")
+        lines.append(f"| {r['limiter']} | {r['plate']:.3g} | {fe} |")
     return "\n".join(lines) + "\n"
 
 
