@@ -243,6 +243,11 @@ def main() -> None:
         lines.append(f"| {name} | {case} | {th:g} | {t:.1f} |")
     lines += ["", f"Whole document: {time.perf_counter() - t_all:.0f} s.", ""]
     OUT.write_text("\n".join(lines))
+    # section 6 (issue 24: dome or fold) is docs/make_stability_table.py's
+    sys.path.insert(0, str(ROOT / "docs"))
+    import make_stability_table
+
+    make_stability_table.write(make_stability_table.section())
     print(f"wrote {OUT}")
 
 
