@@ -103,11 +103,10 @@ class WallAndSheet:
         """The sheet's second variation at its local dofs (9, 9, e): (r, z) x 3 nodes then the
         3 theta dofs."""
         mb = self.model.membrane
-        un = u[mb.dofs].reshape(-1, 3, 2).transpose(2, 1, 0)          # (2, 3, e)
-        g, ng, es, et = mb._strains(u)
+        g, _, es, et = mb._strains(u)
         lam_s, lam_t = 1.0 + es, 1.0 + et
-        ws, ns, ks = mb.law_s(es)
-        wt, nt, kt = mb.law_t(et, n)
+        _, ns, ks = mb.law_s(es)
+        _, nt, kt = mb.law_t(et, n)
         a0 = g / mb.G                                                   # dx/dS (2, e, q)
         R = mb.Rq
         fs1 = ns / (2.0 * lam_s)
