@@ -215,6 +215,9 @@ def _quad_grid(sec, h):
 
 
 _FELUPE_DIR: list[str] = []
+#: the comparator's version (issue 24): felupe 12.3 has no ``felupe.Hyperelastic`` and the
+#: setup here stops at an AttributeError; 11.3 runs it
+FELUPE_PIN = "felupe==11.3.*"
 
 
 def _felupe():
@@ -224,7 +227,7 @@ def _felupe():
     if not _FELUPE_DIR:
         tmp = tempfile.mkdtemp(prefix="felupe-")
         inst = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
-                               "--target", tmp, "felupe", "tensortrax"], capture_output=True,
+                               "--target", tmp, FELUPE_PIN, "tensortrax"], capture_output=True,
                               text=True)
         if inst.returncode:
             return inst.stderr.strip().splitlines()[-1]
