@@ -42,20 +42,34 @@ class DesignPrediction:
 
     # --- the headline ---------------------------------------------------------------------
     @property
+    def is_dome(self) -> bool:
+        """The headline's state is a stable dome (False: the run leaves the axisymmetric dome
+        for a non-axisymmetric mode before 4 mL, moldgen.simulate.stability)."""
+        return self.as_built is not None and self.as_built.reference_is_dome
+
+    @property
+    def fold(self) -> dict | None:
+        """The first critical point where the dome is left before 4 mL (None: no such)."""
+        if self.as_built is None or self.as_built.reference_is_dome:
+            return None
+        return self.as_built.bifurcation
+
+    @property
     def headline(self):
-        return self.as_built.point(HEADLINE_POINT) if self.as_built is not None else None
+        """The 4 mL point (None: no FE run, or the state there is no longer a dome)."""
+        return self.as_built.point(HEADLINE_POINT) if self.is_dome else None
 
     @property
     def phi_deg(self) -> float | None:
-        return self.headline.phi_deg if self.as_built is not None else None
+        return self.headline.phi_deg if self.headline is not None else None
 
     @property
     def dome_height_mm(self) -> float | None:
-        return self.headline.dome_height_mm if self.as_built is not None else None
+        return self.headline.dome_height_mm if self.headline is not None else None
 
     @property
     def cavity_volume_ml(self) -> float | None:
-        return self.headline.cavity_volume_ml if self.as_built is not None else None
+        return self.headline.cavity_volume_ml if self.headline is not None else None
 
     @property
     def working(self):
@@ -63,9 +77,9 @@ class DesignPrediction:
 
     @property
     def condition(self) -> dict[str, Any] | None:
-        h = self.headline
-        if h is None:
+        if self.as_built is None:
             return None
+        h = self.as_built.point(HEADLINE_POINT)
         return {"label": h.label, "input_volume_ml": h.input_volume_ml,
                 "pressure_kpa": h.pressure_kpa}
 
@@ -107,6 +121,10 @@ class DesignPrediction:
         """The text of every STL's 80-byte header: units and the as-built headline."""
         if self.as_built is None:
             return "moldgen binary STL, units: mm; no prediction (--no-verify)"
+        if self.headline is None:
+            f = self.fold
+            return (f"moldgen STL mm; as built: no dome at 4 mL (folds, n = {f['n']}, at "
+                    f"{f['pressure_kpa']:.3g} kPa)")
         h = self.headline
         return (f"moldgen STL mm; as built: phi {h.phi_deg:.2f} deg, cavity "
                 f"{h.cavity_volume_ml:.2f} mL at {h.label} {h.pressure_kpa:.3g} kPa")
@@ -115,6 +133,13 @@ class DesignPrediction:
         """The 3MF's namespaced ``<metadata>`` (moldgen:name -> value)."""
         if self.as_built is None:
             return {"prediction": "none (--no-verify)"}
+        if self.headline is None:
+            f = self.fold
+            return {"model": "as built (section FE)", "condition": HEADLINE_POINT,
+                    "dome": "no", "bifurcation_n": str(f["n"]),
+                    "bifurcation_pressure_kpa": f"{f['pressure_kpa']:.4f}",
+                    "bifurcation_input_volume_ml": f"{f['input_volume_ml']:.4f}",
+                    "bifurcation_phi_deg": f"{f['phi_deg']:.4f}"}
         h, w = self.headline, self.working
         return {"model": "as built (section FE)", "condition": h.label,
                 "phi_deg": f"{h.phi_deg:.4f}", "dome_height_mm": f"{h.dome_height_mm:.4f}",
@@ -143,6 +168,9 @@ class DesignPrediction:
                             "limited_by": self.working_limited_by}
             d["convex_face"] = ab["convex_face"]
             d["envelope"] = ab["envelope"]
+            d["dome"] = self.is_dome
+            d["fold"] = self.fold
+            d["stability"] = ab.get("stability")
             if with_as_built:
                 d["as_built"] = ab
         else:
@@ -167,6 +195,14 @@ def working_text(w: dict) -> str:
 def headline_text(d: dict) -> str:
     """The headline of a prediction's JSON (:meth:`DesignPrediction.to_dict`, report.json's
     ``prediction``): phi, height and cavity at 4 mL, the working point, the convex face."""
+    if d.get("fold"):
+        f = d["fold"]
+        return (f"predicted (as built): no dome at {d['condition']['label']} -- the actuator "
+                f"leaves the axisymmetric dome for the n = {f['n']} mode (a "
+                f"{'saddle or cylindrical fold' if f['n'] == 2 else 'non-axisymmetric shape'}) at "
+                f"{f['pressure_kpa']:.3g} kPa, {f['input_volume_ml']:.3g} mL (phi "
+                f"{f['phi_deg']:.2f} deg there); no axisymmetric number describes it beyond; "
+                "a petal sheet (--sheet-petals 8) lets the disk dome")
     if d.get("phi_deg") is None:
         return f"predicted (as built): not run ({d.get('skipped') or 'no verdict'})"
     c = d["condition"]

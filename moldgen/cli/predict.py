@@ -63,7 +63,11 @@ def plate_lines(p) -> list[str]:
 
 def _table(d) -> str:
     lines = [_head(d.spec), ""]
-    if d.as_built is not None:
+    if d.as_built is not None and d.headline is None:   # folds before 4 mL
+        from moldgen.prediction import headline_text
+
+        lines.append(headline_text(d.to_dict(with_as_built=False)))
+    elif d.as_built is not None:
         lines += as_built_table(d)
     else:
         lines.append(f"as built: not run ({d.skipped})")

@@ -72,6 +72,9 @@ class AsBuilt:
     construction: str
     elapsed_s: float = 0.0
     notes: tuple[str, ...] = field(default=())
+    #: the run's non-axisymmetric stability (Simulation.stability; issue 24): the envelope
+    #: ends at its first critical point
+    stability: dict | None = None
     #: the simulation the points come from (not in the JSON): its 4 mL step feeds the plate
     #: model's simulated misfit (moldgen.prediction), so one FE run serves both
     run: Any = field(default=None, repr=False, compare=False)
@@ -84,6 +87,20 @@ class AsBuilt:
     @property
     def working(self) -> VerdictPoint:
         return self.point("working")
+
+    @property
+    def bifurcation(self) -> dict | None:
+        """The first critical point within the run (None: the dome stays stable to the
+        envelope's end)."""
+        if not self.envelope.limited_by.startswith("bifurcation"):
+            return None
+        return (self.stability or {}).get("first")
+
+    @property
+    def reference_is_dome(self) -> bool:
+        """The 4 mL state is a stable axisymmetric dome (no bifurcation before it)."""
+        b = self.bifurcation
+        return b is None or b["input_volume_ml"] >= REFERENCE_VOLUME_ML
 
     def point(self, label: str) -> VerdictPoint:
         return next(p for p in self.points if p.label == label)
@@ -99,7 +116,7 @@ class AsBuilt:
                 "points": [p.to_dict() for p in self.points],
                 "working_pressure_kpa": self.working_pressure_kpa, "material": self.material,
                 "construction": self.construction, "elapsed_s": self.elapsed_s,
-                "notes": list(self.notes)}
+                "notes": list(self.notes), "stability": self.stability}
 
     def summary(self) -> str:
         """One line for the build summary."""
@@ -144,8 +161,10 @@ def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
 
 def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
              h: float = VERDICT_MESH_MM,
-             progress: Callable[[float], None] | None = None) -> AsBuilt:
-    """The verdict of ``spec``'s moulds as built (see the module docstring)."""
+             progress: Callable[[float], None] | None = None,
+             stability: bool = True) -> AsBuilt:
+    """The verdict of ``spec``'s moulds as built (see the module docstring); ``stability``
+    False: no check against the non-axisymmetric harmonics (the envelope then ignores them)."""
     from moldgen.construction import describe
     from moldgen.simulate.cache import simulate  # cached by spec digest + options
 
@@ -155,7 +174,8 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
     full, mat = _working_material(material)
     # one continuation: volume control to 4 mL, then pressure control to the working pressure
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], then_pressures=[working_pressure_kpa],
-                   material=mat, h=h, progress=progress)
+                   material=mat, h=h, progress=progress, stability=stability,
+                   stop_at_bifurcation=stability)
     points = []
     notes = []
     s4 = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML)
@@ -167,7 +187,12 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
     if run.stopped:
         notes.append(f"working pressure {working_pressure_kpa:g} kPa not reached: the working "
                      f"point is the envelope's end ({run.stopped})")
-    points.append(_point("working", last))
+    crit = _bifurcation(run, notes)
+    points.append(_point("working", last) if crit is None else VerdictPoint(
+        label="working", **{k: crit[k] for k in ("input_volume_ml", "pressure_kpa", "phi_deg",
+                                                  "dome_height_mm", "cavity_volume_ml")}))
+    if crit is not None:
+        last = points[-1]
     phi = last.phi_deg if math.isfinite(last.phi_deg) else s4.phi_deg
     convex = "top" if phi > 0 else "bottom"
     if (s4.phi_deg > 0) != (phi > 0):
@@ -176,6 +201,10 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
     env = Envelope(max_pressure_kpa=max(s.pressure_kpa for s in run.steps),
                    max_input_volume_ml=max(s.input_volume_ml for s in run.steps),
                    limited_by=_limited_by(run.stopped))
+    if crit is not None:
+        env = Envelope(max_pressure_kpa=crit["pressure_kpa"],
+                       max_input_volume_ml=crit["input_volume_ml"],
+                       limited_by=f"bifurcation (n = {crit['n']})")
     notes.append(f"envelope to a face's {100 * (mat.max_stretch - 1):.0f} % surface strain "
                  "(a ballooning skin), the limit point, or the working pressure")
     if isinstance(material, str) and material.endswith(".toml"):
@@ -185,4 +214,21 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
     return AsBuilt(model=model, convex_face=convex, envelope=env, points=tuple(points),
                    working_pressure_kpa=float(working_pressure_kpa), material=full.name,
                    construction=describe(spec), elapsed_s=time.perf_counter() - t0,
-                   notes=tuple(notes), run=run, working_reached=not run.stopped)
+                   notes=tuple(notes), stability=run.stability, run=run,
+                   working_reached=not run.stopped and crit is None)
+
+
+def _bifurcation(run, notes: list) -> dict | None:
+    """The run's first critical point (moldgen.simulate.bifurcation) if it lies within the run,
+    else None; says so in ``notes``."""
+    first = (run.stability or {}).get("first")
+    if not first or first["input_volume_ml"] > run.steps[-1].input_volume_ml + 1e-12:
+        return None
+    notes.append(f"bifurcation (n = {first['n']}) at P = {first['pressure_kpa']:.3g} kPa, "
+                 f"V_in = {first['input_volume_ml']:.3g} mL, phi = {first['phi_deg']:.3g} deg: "
+                 "beyond it the axisymmetric (dome) state is unstable -- the envelope and the "
+                 "working point end there")
+    if first["input_volume_ml"] < REFERENCE_VOLUME_ML:
+        notes.append(f"the {REFERENCE_VOLUME_ML:g} mL point lies beyond the bifurcation: its "
+                     "axisymmetric state is not the shape the actuator takes")
+    return first

@@ -1,0 +1,382 @@
+"""Linearised stability of the axisymmetric state against circumferential harmonics.
+
+Semi-analytical (Fourier) prestressed eigen-analysis on the section mesh (Zienkiewicz & Taylor,
+*The Finite Element Method*, Vol. 2, the "semi-analytical" method; COMSOL's prestressed
+eigenfrequency per azimuthal mode, Abaqus CAXA, BOSOR5). A perturbation of harmonic n of the
+axisymmetric equilibrium (x, P) is
+
+    du = (a(R, Z) cos n Theta, b(R, Z) sin n Theta, c(R, Z) cos n Theta)   (u_r, u_theta, u_z),
+    dp = q(R, Z) cos n Theta,
+
+a, b, c on the same P2 triangles as the section FE (b: one more P2 field), q on its P1 pressure
+dofs. Its second variation of the total potential, integrated over Theta, is the quadratic form
+of K_n, symmetric, assembled from
+
+- the solid: dF : A : dF with the 3-D tangent A = dP/dF of the mixed u/p energy at the base
+  state (closed forms: ``Material.stress_tangent_axi`` for the five components below,
+  ``Material.tangent_sin_axi`` for the four, equal to the general 3x3 path's, which the tests
+  check), dF = Grad du in the cylindrical
+  basis: the five components rr, rz, zr, zz, tt go with cos n Theta, the four r-Theta, z-Theta,
+  Theta-r, Theta-z with sin n Theta, and the two groups do not couple at an axisymmetric state;
+  plus 2 dp cof(F) : dF - dp^2 / K;
+- the follower pressure on the channel walls: -P d2V, V = -int z (cof F N)_z dA (Nanson; exact
+  for the closed channel surface), its second variation in harmonic form;
+- the sheet (:class:`moldgen.simulate.fe.Membrane`) as a 3-D membrane: C = [[a.a, a.b],
+  [a.b, b.b]] of its tangents a = dx/dS, b = dx/(R dTheta), energy sum_i w(sqrt(c_i) - 1) over
+  the principal values of C with the tension-field law w of each direction (the axisymmetric
+  model's law, which it reproduces exactly: at a base state C is diagonal); its shear modulus
+  on dC_st is the divided difference 2 (f'(c_s) - f'(c_t)) / (c_s - c_t), f(c) = w(sqrt(c) - 1)
+  -- S/2 for the taut sheet (an isotropic sheet without Poisson coupling), less when the hoop
+  has wrinkled (the relaxed energy of tension-field theory). A petal sheet (``Membrane.petal``)
+  is orthotropic: see :func:`petal_hoop_factor`.
+
+Axis (R = 0) conditions for a regular field: n = 0: a = b = 0; n = 1: c = 0 and a + b = 0 (b
+eliminated, b = -a); n >= 2: a = b = c = 0. Rigid modes: n = 1 carries the translation
+(a, b, c) = (1, -1, 0) and the tilt (Z, -Z, -R), zero modes of K_1 of the free, pressurised
+body: they are removed by fixing a and c at the outer bottom corner (statically determinate, so
+the spectrum of the rest is unchanged). The perturbation of n >= 1 leaves the channel volume
+unchanged (int cos n Theta = 0), so the syringe's volume control does not enter K_n.
+
+Stability: the u block of K_n is positive definite on the free dofs and the p block negative
+definite, so the state is stable against harmonic n iff K_n has exactly n_p negative
+eigenvalues (Sylvester: inertia(K) = inertia(K_pp) + inertia(Schur complement)). The count is
+read off one sparse LDL^T (SuperLU with a symmetric ordering and no pivoting: U's diagonal);
+the crossing is located by the lowest eigenvalue of the pencil (K_n, diag(I_u, 0)) (ARPACK,
+shift-invert) at the two states around it.
+
+Units: mm, kPa, mN. numpy/scipy (skfem through the model).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from moldgen.simulate.harmonic_terms import WallAndSheet
+from moldgen.simulate.spectrum import (factor_inertia, inertia, lowest_eigenvalue,  # noqa: F401
+                                       nearest_eigenvalue)
+from moldgen.simulate.stability_const import COS_COMP, HARMONICS, SIN_COMP  # noqa: F401
+
+
+def petal_hoop_factor(n: int, petals: int) -> float:
+    """The fraction of the full sheet's hoop stiffness a petal sheet keeps for harmonic n:
+    each petal (angular width 2 pi / N, bonded to the silicone) follows the hoop strain
+    cos(n Theta) but its mean over the petal is free (the gore beside it opens or closes), so it
+    is strained by the deviation from that mean: of the mean square, 1 - sinc^2(n pi / N), or,
+    when 2n is a multiple of N (the petal means then depend on the mode's phase against the
+    petals), its least value over the phase, 1 - 2 sinc^2(n pi / N); 0 for n = 0 (the
+    axisymmetric state: the petals' hoop force is zero)."""
+    if petals <= 0:
+        return 1.0
+    if n == 0:
+        return 0.0
+    x = n * math.pi / petals
+    s2 = (math.sin(x) / x) ** 2
+    return 1.0 - s2 * (2.0 if (2 * n) % petals == 0 else 1.0)
+
+
+class Harmonic(WallAndSheet):
+    """The harmonic tangents K_n of one :class:`moldgen.simulate.fe.Model` (any n).
+
+    Dofs: the model's (u_r, u_z) dofs, then one u_theta dof per u_r dof (``nu_t`` of them),
+    then the model's pressure dofs: ``n_dofs`` in all."""
+
+    def __init__(self, model):
+        self.model = m = model
+        ub = m.ub
+        nu = m.nu
+        rdofs = np.sort(np.concatenate([ub.nodal_dofs[0], ub.facet_dofs[0]]))
+        self.theta_of = -np.ones(nu, dtype=np.int64)
+        self.theta_of[rdofs] = nu + np.arange(len(rdofs))
+        self.nu_t = len(rdofs)
+        self.nu3 = nu + self.nu_t
+        self.n_dofs = self.nu3 + m.np_
+        # local dofs per element: 12 (r, z) of the model then 6 theta
+        ed = ub.element_dofs                                   # (12, e)
+        comp = np.array([0 if np.abs(np.asarray(b[0].view(np.ndarray))[0]).max() > 0 else 1
+                         for b in ub.basis])
+        self._comp = comp
+        rloc = np.flatnonzero(comp == 0)
+        self._edofs = np.vstack([ed, self.theta_of[ed[rloc]]])  # (18, e)
+        # scalar P2 values and gradients of the 6 local functions (from the r-dofs)
+        self._phi = np.array([np.asarray(ub.basis[j][0].view(np.ndarray))[0] for j in rloc])
+        self._dphi = np.array([ub.basis[j][0].grad[0] for j in rloc])   # (6, 2, e, q)
+        self._R = np.asarray(ub.global_coordinates().view(np.ndarray))[0]
+        self._scalar_of = np.array([list(rloc).index(j) if comp[j] == 0 else
+                                    list(rloc).index(j - 1) for j in range(12)])
+        k = self._edofs.shape[0]
+        self._rows = np.repeat(self._edofs, k, axis=0).ravel()
+        self._cols = np.tile(self._edofs, (k, 1)).ravel()
+        self._facets()
+        self._axis_and_rigid()
+        self._mstate = None
+        self._Bcache = {}
+        self._index = None
+        self._patterns = {}
+        self._ldl = {}
+
+    # --- strain-displacement of harmonic n ------------------------------------------------
+    def _B(self, n: int):
+        """(18, 5, e, q) cos-group and (18, 4, e, q) sin-group dF of the local dofs."""
+        if n in self._Bcache:
+            return self._Bcache[n]
+        self._Bcache[n] = self._make_B(n)
+        return self._Bcache[n]
+
+    def _make_B(self, n: int):
+        phi, dphi, R = self._phi, self._dphi, self._R
+        ne, nq = R.shape
+        Bc = np.zeros((18, 5, ne, nq))
+        Bs = np.zeros((18, 4, ne, nq))
+        for j in range(12):
+            s = self._scalar_of[j]
+            if self._comp[j] == 0:        # u_r
+                Bc[j, 0], Bc[j, 1], Bc[j, 4] = dphi[s, 0], dphi[s, 1], phi[s] / R
+                Bs[j, 0] = -n * phi[s] / R
+            else:                         # u_z
+                Bc[j, 2], Bc[j, 3] = dphi[s, 0], dphi[s, 1]
+                Bs[j, 1] = -n * phi[s] / R
+        for s in range(6):                # u_theta
+            j = 12 + s
+            Bc[j, 4] = n * phi[s] / R
+            Bs[j, 0] = -phi[s] / R
+            Bs[j, 2], Bs[j, 3] = dphi[s, 0], dphi[s, 1]
+        return Bc, Bs
+
+    def _Bt(self, n: int):
+        """The B's of harmonic n in the batched layouts: (e, q, k, 18) and, weighted by the
+        quadrature, (e, 18, q k); and the cos group's (18, 5, e, q)."""
+        key = ("t", n)
+        if key not in self._Bcache:
+            w = self.model._dxr
+            ne, nq = w.shape
+            Bt, Bwt = [], []
+            for B, k in zip(self._B(n), (5, 4)):
+                b = np.ascontiguousarray(B.transpose(2, 3, 1, 0))
+                Bt.append(b)
+                Bwt.append(np.ascontiguousarray(
+                    (b * w[:, :, None, None]).reshape(ne, nq * k, 18).transpose(0, 2, 1)))
+            self._Bcache[key] = (Bt, Bwt, self._B(n)[0])
+        return self._Bcache[key]
+
+    def _blocks(self, x):
+        """The material tangent's cos block A5 (5, 5, e, q), sin block (4, 4, e, q) and cof's
+        cos group (5, e, q) at the base state (closed forms: Material.stress_tangent_axi and
+        tangent_sin_axi); a model with an eigenstrain (``model.harmonic_blocks``) supplies
+        its own."""
+        m = self.model
+        if hasattr(m, "harmonic_blocks"):
+            return m.harmonic_blocks(x)
+        u, pr = m.split(x)
+        F5 = m._F5(u)
+        pq = np.einsum("ieq,ie->eq", m._N, pr[m._ep])
+        _, A5, _, cof5 = m.material.stress_tangent_axi(F5, m.c, pq)
+        return A5, m.material.tangent_sin_axi(F5, m.c, pq), cof5
+
+    # --- assembly ------------------------------------------------------------------------------
+    def material_state(self, x):
+        """What K_n needs of the state x for every n: the cos/sin blocks of A (e, q, 5, 5)
+        and (e, q, 4, 4) and cof's cos group (5, e, q); cached for the last x."""
+        if self._mstate is not None and self._mstate[0] is x:
+            return self._mstate[1]
+        Acc, Ass, cof5 = self._blocks(x)
+        out = (np.ascontiguousarray(Acc.transpose(2, 3, 0, 1)),
+               np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)), cof5)
+        self._mstate = (x, out)
+        return out
+
+    def local(self, x, pressure: float, n: int):
+        """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
+        m = self.model
+        Acc, Ass, cof5 = self.material_state(x)
+        Bt, Bwt, Bc = self._Bt(n)
+        ne, nq = m._dxr.shape
+        kuu = 0.0
+        for B, BwT, A, k in ((Bt[0], Bwt[0], Acc, 5), (Bt[1], Bwt[1], Ass, 4)):
+            TB = np.matmul(A, B)                                          # (e, q, k, 18)
+            kuu = kuu + np.matmul(BwT, TB.reshape(ne, nq * k, 18))
+        kuu = kuu.transpose(1, 2, 0)
+        bc = np.einsum("iaeq,aeq,eq->eqi", Bc, cof5, m._dxr)
+        kup = np.matmul(bc.transpose(0, 2, 1), m._Nt).transpose(1, 2, 0)
+        if m._kpp is None:
+            m._kpp = -np.einsum("ieq,jeq,eq->ije", m._Ndx, m._N, 1.0 / m.K)
+        return kuu, kup, m._kpp
+
+    def _coo(self, x, pressure: float, n: int):
+        """(rows, cols, values) of K_n over all dofs (the index arrays fixed, cached)."""
+        m = self.model
+        u = x[: m.nu]
+        kuu, kup, kpp = self.local(x, pressure, n)
+        vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
+        if self._fac is not None:
+            vals.append(self._facet_terms(u, pressure, n).ravel())
+        if m.membrane is not None:
+            km, md = self._membrane_terms(u, n)
+            vals.append(km.ravel())
+        if self._index is None:
+            ep = m._ep + self.nu3
+            eu = self._edofs
+            rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
+                    np.repeat(ep, 3, axis=0).ravel()]
+            cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
+                    np.tile(ep, (3, 1)).ravel()]
+            if self._fac is not None:
+                rows.append(self._fac["rows"])
+                cols.append(self._fac["cols"])
+            if m.membrane is not None:
+                rows.append(np.repeat(md, 9, axis=0).ravel())
+                cols.append(np.tile(md, (9, 1)).ravel())
+            self._index = (np.concatenate(rows), np.concatenate(cols))
+        return self._index[0], self._index[1], np.concatenate(vals)
+
+    def matrix(self, x, pressure: float, n: int, free: bool = True):
+        """K_n (CSC): over all ``n_dofs`` (``free=False``) or restricted to the free dofs of
+        harmonic n (the axis conditions and, for n = 1, the rigid modes' supports; T^T K T with
+        T the reduction, summed straight into a fixed CSC pattern)."""
+        from scipy.sparse import coo_matrix, csc_matrix
+
+        rows, cols, vals = self._coo(x, pressure, n)
+        if not free:
+            return coo_matrix((vals, (rows, cols)), shape=(self.n_dofs, self.n_dofs)).tocsc()
+        pt = self._free_pattern(n, rows, cols)
+        data = np.bincount(pt["slot"], vals * pt["sign"], pt["nnz"] + 1)[:-1]
+        return csc_matrix((data, pt["indices"], pt["indptr"]), shape=(pt["n"], pt["n"]))
+
+    def _free_pattern(self, n: int, rows, cols) -> dict:
+        """The CSC pattern of the free dofs of harmonic n and every COO value's slot (dropped
+        values go to one slot past the end) and sign (the n = 1 tie b = -a)."""
+        key = min(n, 2)
+        if key in self._patterns:
+            return self._patterns[key]
+        T = self.reduction(n).tocsr()
+        nf = T.shape[1]
+        f = -np.ones(self.n_dofs, dtype=np.int64)
+        sg = np.zeros(self.n_dofs)
+        r, c = T.nonzero()
+        f[r] = c
+        sg[r] = np.asarray(T[r, c]).ravel()
+        fr, fc = f[rows], f[cols]
+        keep = (fr >= 0) & (fc >= 0)
+        k = fc[keep] * nf + fr[keep]
+        uk, inv = np.unique(k, return_inverse=True)
+        slot = np.full(len(rows), len(uk), dtype=np.intp)
+        slot[keep] = inv.ravel()
+        upper = (uk % nf) <= (uk // nf)
+        pt = dict(slot=slot, sign=sg[rows] * sg[cols], nnz=len(uk), n=nf,
+                  indices=(uk % nf).astype(np.int32),
+                  indptr=np.searchsorted(uk // nf, np.arange(nf + 1)).astype(np.int32),
+                  upper=upper, uindices=(uk[upper] % nf).astype(np.int32),
+                  uindptr=np.searchsorted((uk // nf)[upper], np.arange(nf + 1)).astype(np.int32))
+        self._patterns[key] = pt
+        return pt
+
+    # --- conditions ---------------------------------------------------------------------------
+    def _axis_and_rigid(self):
+        m = self.model
+        X = m.mesh.p
+        ub = m.ub
+        on_axis = m.mesh.facets_satisfying(lambda x: np.abs(x[0]) < 1e-9)
+        if len(on_axis) and abs(X[0].min()) < 1e-9:
+            d = ub.get_dofs(on_axis)
+            self._axis_r = np.unique(d.all("u^1"))
+            self._axis_z = np.unique(d.all("u^2"))
+        else:
+            self._axis_r = self._axis_z = np.zeros(0, int)
+        # the outer bottom corner: the n = 1 supports
+        corner = int(np.flatnonzero((np.abs(X[0] - X[0].max()) < 1e-9)
+                                    & (np.abs(X[1] - X[1].min()) < 1e-9))[0])
+        self._corner = (int(ub.nodal_dofs[0, corner]), int(ub.nodal_dofs[1, corner]))
+        self._T = {}
+        self._nu_free = {}
+
+    def reduction(self, n: int):
+        """T (n_dofs x n_free): full dofs = T @ free dofs (axis conditions, n = 1 supports)."""
+        from scipy.sparse import coo_matrix
+
+        key = min(n, 2)
+        if key in self._T:
+            return self._T[key]
+        fixed = []
+        tie = {}
+        ar, az = self._axis_r, self._axis_z
+        at = self.theta_of[ar]
+        if key == 0:
+            fixed += [self.model.D, at, [self.theta_of[self._corner[0]]]]
+        elif key == 1:
+            fixed += [az, list(self._corner)]
+            tie = dict(zip(at.tolist(), ar.tolist()))       # b = -a on the axis
+        else:
+            fixed += [ar, az, at]
+        fixed = np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in fixed]))
+        keep = np.setdiff1d(np.arange(self.n_dofs), np.concatenate([fixed, list(tie)]).astype(
+            np.int64))
+        col = -np.ones(self.n_dofs, dtype=np.int64)
+        col[keep] = np.arange(len(keep))
+        rows = list(keep)
+        cols = list(range(len(keep)))
+        vals = [1.0] * len(keep)
+        for t, r in tie.items():
+            if col[r] >= 0:
+                rows.append(t)
+                cols.append(col[r])
+                vals.append(-1.0)
+        T = coo_matrix((vals, (rows, cols)), shape=(self.n_dofs, len(keep))).tocsc()
+        self._T[key] = T
+        self._nu_free[key] = int(np.sum(keep < self.nu3))
+        return T
+
+    # --- the tests of a state --------------------------------------------------------------------
+    def unstable_modes(self, x, pressure: float, n: int) -> int:
+        """The number of negative eigenvalues of K_n's displacement Schur complement (0:
+        stable against harmonic n), by the inertia of one sparse LDL^T."""
+        return inertia(self.matrix(x, pressure, n))[0] - self.model.np_
+
+    def test(self, x, pressure: float, n: int) -> tuple[int, float]:
+        """(unstable modes, the eigenvalue of (K_n, diag(I_u, 0)) nearest zero) from one
+        LDL^T of K_n: its inertia, then inverse iteration (SCAN_INVERSE_ITERATIONS solves)."""
+        K = self.matrix(x, pressure, n)
+        neg, solve = self._factor(K, n)
+        k = neg - self.model.np_
+        mu = nearest_eigenvalue(K, solve, self.nu3_free(n))
+        if k > 0 and mu > 0:      # the negative one is not the nearest: ask ARPACK for it
+            try:
+                mu = min(mu, lowest_eigenvalue(K, self.nu3_free(n), k=min(k + 3, 8)))
+            except Exception:     # noqa: BLE001 -- keep the inertia's verdict
+                pass
+        return k, mu
+
+    def _factor(self, K, n: int):
+        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per
+        pattern (numeric refactorisations after the first)."""
+        from scipy.sparse import csc_matrix
+
+        from moldgen.simulate.fe import _qdldl
+
+        key = min(n, 2)
+        qd = _qdldl()
+        pt = self._patterns.get(key)
+        if qd is None or pt is None or self._ldl.get(key) is False:
+            return factor_inertia(K)
+        U = csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]), shape=K.shape)
+        try:
+            if key in self._ldl:
+                self._ldl[key].update(U, upper=True)
+            else:
+                self._ldl[key] = qd.Solver(U, upper=True)
+            d = self._ldl[key].factors()[1]
+        except (ValueError, RuntimeError):
+            self._ldl[key] = False
+            return factor_inertia(K)
+        if not (np.all(np.isfinite(d)) and np.all(d != 0)):
+            return factor_inertia(K)
+        return int(np.sum(d < 0)), self._ldl[key].solve
+
+    def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
+        """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""
+        return lowest_eigenvalue(self.matrix(x, pressure, n), self.nu3_free(n), k=k)
+
+    def nu3_free(self, n: int) -> int:
+        """The number of free displacement dofs of harmonic n (they come first)."""
+        self.reduction(n)
+        return self._nu_free[min(n, 2)]
