@@ -308,9 +308,23 @@ def _dF(G, comp):
     return out
 
 
-def newton(model, x, P, tol=1e-8, max_iter=40):
+def _solve(K, b):
+    """K^-1 b: QDLDL (the quasi-definite u/p tangent; ~3x SuperLU here) or SuperLU."""
+    from scipy.sparse import triu
     from scipy.sparse.linalg import splu
 
+    try:
+        import qdldl
+
+        y = qdldl.Solver(triu(K, format="csc"), upper=True).solve(b)
+        if np.all(np.isfinite(y)) and np.linalg.norm(K @ y - b) <= 1e-8 * np.linalg.norm(b):
+            return y
+    except (ImportError, ValueError, RuntimeError):
+        pass
+    return splu(K).solve(b)
+
+
+def newton(model, x, P, tol=1e-8, max_iter=40):
     ref = None
     for it in range(max_iter):
         R, K = model.assemble(x, P)
@@ -319,7 +333,7 @@ def newton(model, x, P, tol=1e-8, max_iter=40):
         if it and res <= tol * max(ref, 1.0):
             return x, it
         dx = np.zeros_like(x)
-        dx[model.free] = splu(K).solve(-R[model.free])
+        dx[model.free] = _solve(K, -R[model.free])
         x = x + dx
     raise RuntimeError(f"no convergence at P = {P} (residual {res:.3g})")
 
