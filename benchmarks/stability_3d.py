@@ -344,6 +344,8 @@ def predicted(spec, h):
     from moldgen.simulate.run import simulate
 
     s = simulate(spec, pressures=[float(p) for p in np.arange(0.5, 6.01, 0.5)], h=h)
+    if s.stopped:
+        print(f"section FE stopped: {s.stopped}")
     return (s.stability["harmonics"]["2"] or {}).get("pressure_kpa")
 
 
@@ -354,23 +356,31 @@ def main(argv=None):
     ap.add_argument("--sectors", type=int, default=4)
     ap.add_argument("--tau", type=float, default=1e-5)
     ap.add_argument("--steps", type=int, default=8)
+    ap.add_argument("--strain-limiter", default=None)
+    ap.add_argument("--pmax", type=float, default=None,
+                    help="the last pressure, kPa (default 0.9 of the predicted critical one)")
     a = ap.parse_args(argv)
     from moldgen.simulate.section import section_from_spec
     from moldgen.spec import load_template
 
-    spec = load_template(a.template)
+    kw = {} if a.strain_limiter is None else {"strain_limiter": a.strain_limiter}
+    spec = load_template(a.template, **kw)
     sec = section_from_spec(spec)
     mat = load_material("marechal-ogden2")
     t0 = time.perf_counter()
     Pc = predicted(spec, a.h)
-    print(f"section FE, first n = 2 critical pressure (h = {a.h:g} mm): {Pc:.4g} kPa")
+    print(f"section FE, first n = 2 critical pressure (h = {a.h:g} mm): "
+          + ("none within 6 kPa" if Pc is None else f"{Pc:.4g} kPa"))
+    if Pc is None and a.pmax is None:
+        raise SystemExit("no critical pressure predicted: give --pmax")
+    pmax = a.pmax if a.pmax is not None else 0.9 * Pc
     m = Model3D(sec, mat, h=a.h, sectors=a.sectors, tau=a.tau)
     print(f"3-D: {m.mesh.t.shape[1]} Q2 hexahedra (a quarter, {a.sectors} sectors), "
           f"{m.nu + m.np_} dofs; channel volume x4 {4 * m.channel_volume(np.zeros(m.nu)):.1f} "
           f"mm^3 (section rings {sec.ring_volume_ml() * 1000:.1f})")
     x = np.zeros(m.nu + m.np_)
     rows = []
-    for P in np.linspace(0.0, 0.9 * Pc, a.steps + 1):
+    for P in np.linspace(0.0, pmax, a.steps + 1):
         x, it = newton(m, x, float(P))
         amp = m.amplitude(x[: m.nu])
         rows.append((float(P), amp, it))
@@ -378,11 +388,12 @@ def main(argv=None):
     P = np.array([r[0] for r in rows])
     A = np.array([r[1] for r in rows])
     # Southwell: 1/a = (1 - P / P_c) / a0 -> a straight line, zero at P_c
-    sel = P >= 0.3 * Pc
+    sel = P >= 0.3 * pmax / 0.9
     k, b = np.polyfit(P[sel], 1.0 / A[sel], 1)
-    Pc3 = -b / k
-    print(f"3-D Southwell P_c = {Pc3:.4g} kPa against the section FE's {Pc:.4g} kPa "
-          f"(ratio {Pc3 / Pc:.3f}); {time.perf_counter() - t0:.0f} s")
+    Pc3 = -b / k if k < 0 else float("inf")
+    ref = f"the section FE's {Pc:.4g} kPa (ratio {Pc3 / Pc:.3f})" if Pc else "none predicted"
+    print(f"3-D Southwell P_c = {Pc3:.4g} kPa against {ref}; a(last)/a(0) = "
+          f"{A[-1] / A[0]:.3g}; {time.perf_counter() - t0:.0f} s")
     return Pc, Pc3, rows
 
 

@@ -54,3 +54,16 @@ def test_3d_departs_at_the_predicted_critical_pressure(monkeypatch):
     amp = [a for _, a, _ in rows]
     assert amp[-1] > 5 * amp[0]            # it departs: the n = 2 amplitude grows sharply
     assert Pc3 == pytest.approx(Pc, rel=0.2)
+
+
+@pytest.mark.slow
+def test_3d_unreinforced_does_not_depart(monkeypatch):
+    """No critical point predicted for the unreinforced swimmer: the 3-D amplitude does not
+    grow up to 6 kPa (0.83 of its envelope's end)."""
+    import stability_3d as b
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
+    Pc, Pc3, rows = b.main(["--h", "5", "--sectors", "2", "--steps", "8", "--strain-limiter",
+                            "none", "--pmax", "6"])
+    amp = [a for _, a, _ in rows]
+    assert Pc is None and max(amp) <= 1.5 * amp[0]
