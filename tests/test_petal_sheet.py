@@ -73,7 +73,7 @@ def test_casting_steps_say_how_to_cut_and_lay_the_petals():
     steps = "\n".join(b.casting["steps"])
     pt = b.casting["bench"]["sheet"]["petals"]
     assert pt["count"] == 8
-    assert f"cut out the 8 gores" in steps and f"{pt['gore_rim_mm']:.2f} mm wide" in steps
+    assert "cut out the 8 gores" in steps and f"{pt['gore_rim_mm']:.2f} mm wide" in steps
     assert "lay the petals flat with their gores open" in steps
     svg = next(v for k, v in b.files.items() if k.endswith("sheet_outline.svg")).decode()
     assert svg.count('class="cut gore"') == 8

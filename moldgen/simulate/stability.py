@@ -27,8 +27,10 @@ of K_n, symmetric, assembled from
   model's law, which it reproduces exactly: at a base state C is diagonal); its shear modulus
   on dC_st is the divided difference 2 (f'(c_s) - f'(c_t)) / (c_s - c_t), f(c) = w(sqrt(c) - 1)
   -- S/2 for the taut sheet (an isotropic sheet without Poisson coupling), less when the hoop
-  has wrinkled (the relaxed energy of tension-field theory). A petal sheet (``Membrane.petal``)
-  is orthotropic: see :func:`petal_hoop_factor`.
+  has wrinkled (the relaxed energy of tension-field theory). A petal sheet (``Membrane.petals``
+  beyond ``Membrane.petal_radius``) is orthotropic there: no hoop force, its meridional law,
+  shear S/2, and the hoop stiffness of :func:`petal_hoop_factor` in harmonic n. The terms on
+  the walls and the sheet are in :mod:`moldgen.simulate.harmonic_terms`.
 
 Axis (R = 0) conditions for a regular field: n = 0: a = b = 0; n = 1: c = 0 and a + b = 0 (b
 eliminated, b = -a); n >= 2: a = b = c = 0. Rigid modes: n = 1 carries the translation
@@ -40,9 +42,11 @@ unchanged (int cos n Theta = 0), so the syringe's volume control does not enter 
 Stability: the u block of K_n is positive definite on the free dofs and the p block negative
 definite, so the state is stable against harmonic n iff K_n has exactly n_p negative
 eigenvalues (Sylvester: inertia(K) = inertia(K_pp) + inertia(Schur complement)). The count is
-read off one sparse LDL^T (SuperLU with a symmetric ordering and no pivoting: U's diagonal);
-the crossing is located by the lowest eigenvalue of the pencil (K_n, diag(I_u, 0)) (ARPACK,
-shift-invert) at the two states around it.
+read off one sparse LDL^T (QDLDL, its symbolic analysis kept per pattern; SuperLU with a
+symmetric ordering and no pivoting without it: :mod:`moldgen.simulate.spectrum`), and the
+eigenvalue of the pencil (K_n, diag(I_u, 0)) nearest zero -- the displacement Schur
+complement's -- by inverse iteration on the same factors (ARPACK shift-invert when the inertia
+says a negative one is not the nearest). :mod:`moldgen.simulate.bifurcation` scans a run.
 
 Units: mm, kPa, mN. numpy/scipy (skfem through the model).
 """
@@ -57,6 +61,9 @@ from moldgen.simulate.harmonic_terms import WallAndSheet
 from moldgen.simulate.spectrum import (factor_inertia, inertia, lowest_eigenvalue,  # noqa: F401
                                        nearest_eigenvalue)
 from moldgen.simulate.stability_const import COS_COMP, HARMONICS, SIN_COMP  # noqa: F401
+
+__all__ = ["COS_COMP", "HARMONICS", "SIN_COMP", "Harmonic", "factor_inertia", "inertia",
+           "lowest_eigenvalue", "nearest_eigenvalue", "petal_hoop_factor"]
 
 
 def petal_hoop_factor(n: int, petals: int) -> float:
