@@ -317,7 +317,28 @@ def test_critical_pressure_brackets_an_independent_pressure_run():
         assert (H.unstable_modes(x, frac * Pc, first["n"]) > 0) == want, frac
 
 
-def test_simulate_json_reports_stability():
+@pytest.mark.parametrize("args", [["--template", "swimmer"], ["--template", "adhesion"],
+                                  ["--template", "gripper"], ["--theta", "-1.5", "--rin", "0.5"]])
+def test_simulate_json_reports_stability(args):
+    import json
+
+    from click.testing import CliRunner
+
+    from moldgen.cli import main
+
+    res = CliRunner().invoke(main, ["simulate", *args, "--volume", "1,4", "--mesh-size", "2",
+                                    "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    st = d["stability"]
+    assert set(st["harmonics"]) == {"1", "2", "3", "4"}
+    for v in st["harmonics"].values():
+        assert v is None or {"pressure_kpa", "input_volume_ml", "phi_deg"} <= set(v)
+    if st["first"] is not None:   # the first along the path is within the run
+        assert st["first"]["input_volume_ml"] <= d["steps"][-1]["input_volume_ml"] + 1e-9
+
+
+def test_no_stability_option():
     import json
 
     from click.testing import CliRunner
@@ -325,12 +346,8 @@ def test_simulate_json_reports_stability():
     from moldgen.cli import main
 
     res = CliRunner().invoke(main, ["simulate", "--R", "20", "--theta", "-1.5", "--pressure",
-                                    "2:6:2", "--mesh-size", "2", "--json"])
-    assert res.exit_code == 0, res.output
-    d = json.loads(res.stdout)
-    assert set(d["stability"]["harmonics"]) == {"1", "2", "3", "4"}
-    res = CliRunner().invoke(main, ["simulate", "--R", "20", "--theta", "-1.5", "--pressure",
                                     "2", "--mesh-size", "2", "--json", "--no-stability"])
+    assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["stability"] is None
 
 
