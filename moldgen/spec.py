@@ -40,6 +40,13 @@ PROFILE_NAMES = ("auto", "calibrated", "uniform", "paper-s1", "paper-s3", "simul
 #: The paper's actuation pressure (Tang & Yin, section 2.3: the actuators are driven at 30-40 kPa;
 #: Fig 3f and 6d at 30 kPa, Fig 4f at 40 kPa), kPa: the default working pressure.
 DEFAULT_WORKING_PRESSURE_KPA = 30.0
+#: The default sheet is cut into petals (issue 24, docs/simulate-validation.md section 6): a
+#: whole paper sheet resists the Gaussian curvature a dome needs, and the section FE's
+#: harmonic stability check finds the templates leaving the dome for the n = 2 saddle at
+#: 1.8-6.2 kPa (phi 0.8-2.5 deg); cut into 6, 8 or 12 petals (root 0.3) the swimmer and the
+#: gripper stay domes to ~18 kPa, the adhesion disk to its limit point. The count barely
+#: matters (18.2 / 18.1 / 18.0 kPa for the swimmer); 8 keeps the gores narrow.
+DEFAULT_SHEET_PETALS = 8
 #: The linear plate models, closed form, always computed; the on-request tiers after them.
 LINEAR_MODEL_NAMES = ("composite", "thin")
 EXTRA_MODEL_NAMES = ("large", "fe")
@@ -141,11 +148,12 @@ class DesignSpec:
     sheet_thickness: float = _num(0.0, Range(0.0, 10.0, unit="mm"),
                                   "thickness of the sheet, mm (0 = the table's value)",
                                   "--sheet-thickness", "model", default_doc="the table's value")
-    sheet_petals: int = _num(0, Range(0, 48), "petal sheet: the sheet cut into this many radial "
+    sheet_petals: int = _num(DEFAULT_SHEET_PETALS, Range(0, 48),
+                             "petal sheet: the sheet cut into this many radial "
                              "petals by slits, each opened into a narrow gore, from the rim in "
-                             "to --petal-root (0 = a whole sheet; issue 24: stiff radially, "
-                             "free in hoop, so the floor can take a dome's Gaussian curvature)",
-                             "--sheet-petals", "model", default_doc="0 (a whole sheet)")
+                             "to --petal-root (0 = a whole sheet, which folds into a saddle at "
+                             "a few kPa; issue 24: stiff radially, free in hoop, so the floor "
+                             "can take a dome's Gaussian curvature)", "--sheet-petals", "model")
     petal_root: float = _num(0.3, Range(0.05, 0.95), "where the petal slits end, as a "
                              "fraction of the sheet's radial span from R_in to R (the whole "
                              "sheet's core or inner ring inside it)", "--petal-root", "model")

@@ -60,7 +60,7 @@ def test_json_headline_is_the_moulds_as_built():
     # tier is outside its validity: its number stays in the JSON, flagged
     assert d["plate"]["profile"] == "simulated"
     assert d["plate"]["tiers"]["thin"]["valid"] is False
-    assert "thin-film limit" in d["plate"]["tiers"]["thin"]["reasons"][0]
+    assert any("thin-film limit" in r for r in d["plate"]["tiers"]["thin"]["reasons"])
     assert d["plate"]["phi_deg_thin"] > 360
 
 

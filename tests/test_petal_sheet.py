@@ -42,7 +42,7 @@ def test_outline_draws_the_gores():
     n_cut_lines = dxf.count("LINE\n8\nCUT")
     assert n_cut_lines == 6 * (2 * outline.GORE_POINTS - 1)    # closed: one edge per vertex
     assert "6 petals" in svg
-    whole = outline.outline_files(sheet_plan(load_template("gripper")), "g")
+    whole = outline.outline_files(sheet_plan(load_template("gripper", sheet_petals=0)), "g")
     assert b"gore" not in whole["g-sheet_outline.svg"]
 
 
@@ -52,7 +52,10 @@ def test_petal_sheet_in_the_construction_and_report():
     c = construction(load_template("swimmer", sheet_petals=12, petal_root=0.5))
     assert c.sheet.petals == 12 and c.sheet.petal_root_mm == pytest.approx(19.0)
     assert c.to_dict()["sheet"]["petals"] == {"count": 12, "root_radius_mm": 19.0}
-    assert construction(load_template("swimmer")).sheet.petals == 0
+    from moldgen.spec import DEFAULT_SHEET_PETALS
+
+    assert construction(load_template("swimmer")).sheet.petals == DEFAULT_SHEET_PETALS == 8
+    assert construction(load_template("swimmer", sheet_petals=0)).sheet.petals == 0
 
 
 @pytest.mark.parametrize("kw", [dict(sheet_petals=49), dict(sheet_petals=-1),

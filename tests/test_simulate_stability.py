@@ -19,8 +19,8 @@ from moldgen.spec import load_template
 
 @pytest.fixture(scope="module")
 def state():
-    """The swimmer (paper sheet) at 3 kPa on a coarse mesh: (model, mesh, x, P)."""
-    spec = load_template("swimmer")
+    """The swimmer (a whole paper sheet) at 3 kPa on a coarse mesh: (model, mesh, x, P)."""
+    spec = load_template("swimmer", sheet_petals=0)
     sec = section_from_spec(spec)
     msh = mesh_section(sec, 2.0)
     m = build_model(sec, msh, load_material("marechal-ogden2"))
@@ -301,7 +301,7 @@ def test_critical_pressure_brackets_an_independent_pressure_run():
     times its pressure: stable below, unstable above."""
     from moldgen.simulate.run import simulate
 
-    spec = load_template("gripper")
+    spec = load_template("gripper", sheet_petals=0)   # the whole sheet: it folds at ~3 kPa
     sim = simulate(spec, volumes=[4.0], then_pressures=[30.0], h=2.0)
     first = sim.stability["first"]
     assert first is not None

@@ -282,6 +282,12 @@ def _invalid_tiers(spec, profile, out: dict[str, Any]) -> dict[str, tuple[str, .
     from moldgen.model.devices import tier_advice
 
     reasons: dict[str, list[str]] = {}
+    if spec.strain_limiter != "none" and getattr(spec, "sheet_petals", 0):
+        why = (f"the plate tiers take the sheet as whole (isotropic); a sheet cut into "
+               f"{spec.sheet_petals} petals carries no hoop force beyond its root (the section "
+               "FE models it; --sheet-petals 0 for a whole sheet)")
+        for tier in (*MODELS, *(t for t in EXTRA_TIERS if out.get(f"phi_deg_{t}") is not None)):
+            reasons.setdefault(tier, []).append(why)
     band = tier_advice(spec, profile, out)
     if band:
         reasons["composite"] = band
