@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -160,8 +161,17 @@ def test_mesh_convergence_with_sheet():
     """With the paper sheet phi converges about linearly in h (the channel corners 0.25 mm
     above the sheet): at 2 kPa 0.6262, 0.6480, 0.6535, 0.6559, 0.6576 deg at h = 1.5, 0.75,
     0.5, 0.375, 0.25 mm (measured); halving 0.75 mm changes it 1.2 %: < 2 % asserted."""
-    a, b = _phi(SMALL, 0.75, 2.0), _phi(SMALL, 0.375, 2.0)
+    whole = dataclasses.replace(SMALL, sheet_petals=0)
+    a, b = _phi(whole, 0.75, 2.0), _phi(whole, 0.375, 2.0)
     assert 0 < b - a < 0.02 * abs(b)
+
+
+def test_mesh_convergence_with_petal_sheet():
+    """The default petal sheet (8 petals): at 2 kPa 0.8684 / 0.8906 deg at h = 0.75 / 0.375 mm
+    (measured): halving changes it 2.5 %, from below, as the whole sheet: < 3 % asserted."""
+    a, b = _phi(SMALL, 0.75, 2.0), _phi(SMALL, 0.375, 2.0)
+    assert SMALL.sheet_petals == 8
+    assert 0 < b - a < 0.03 * abs(b)
 
 
 @pytest.mark.slow
