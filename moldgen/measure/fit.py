@@ -1,0 +1,263 @@
+"""From the silhouette in the axis plane (mm) to phi, the convex face, the dome and the profile.
+
+Edge-on, an axisymmetric actuator's silhouette is its convex face's meridian over the rim's
+chord: the other face hides behind the rim, whose lowest (or highest) circle projects to a
+straight line. So:
+
+1. the outline is split at its two extremes along the marker's X into two chains; the
+   straighter one is the **chord** (a line fitted to its straight run), the other the **face**;
+   the face on the marker's upper side means the top face is convex;
+2. in the chord's frame (u along it, w towards the face) each end of the outline is walked
+   from the chord outward: the two **corners** of the rim are the first two peaks of the
+   tangent's turning, and the **rim face** is the straight run between them;
+3. **phi** at each rim is the rim face's lean from the chord's normal -- the direction from the
+   rim's chord corner to its face corner, the FE's definition (simulate/run.py ``measure``: the
+   rim's top node minus its bottom node) -- positive outward; phi = +lean with the top face
+   convex, -lean with the bottom face convex, as moldgen simulate signs it;
+4. the corners are the intersections of the rim line with the chord line and with a line
+   fitted to the face's first millimetres; the **dome height** is the face's apex (a parabola
+   through its top) above the line through the two face corners, signed as phi;
+5. the **profile** is that rise against the distance from the axis (the mid-point of the face
+   corners), left and right halves binned separately and averaged.
+
+The standard errors computed here are the fits' own (residuals, with the correlation length
+of neighbouring points); the marker's part and the two rims' disagreement are added by
+:mod:`moldgen.measure.api`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from moldgen.measure import MeasureError
+from moldgen.measure.image import correlation_length, line_fit
+
+#: A corner turns the outline's tangent by at least this much within the window (a rim face
+#: leaning 72 deg meets the chord at 18 deg).
+CORNER_TURN_DEG = 10.0
+#: Fraction of the rim face (between its corners) left out at each end of the line fit.
+RIM_TRIM = 0.2
+#: Profile samples (r / R from 0 to 1).
+PROFILE_POINTS = 21
+
+
+@dataclass(frozen=True)
+class Rim:
+    phi_lean_deg: float       # the rim face's outward lean from the chord's normal
+    sigma_deg: float          # its standard error from the line fit
+    chord_corner: tuple[float, float]   # (u, w) mm
+    face_corner: tuple[float, float]
+    points: int
+
+
+@dataclass(frozen=True)
+class Geometry:
+    convex_face: str          # "top" or "bottom"
+    sign: int                 # +1 top convex, -1 bottom convex
+    left: Rim
+    right: Rim
+    rise_left_mm: float       # the face's apex above each face corner
+    rise_right_mm: float
+    rise_sigma_mm: float
+    chord_rms_mm: float
+    profile_r_mm: np.ndarray  # PROFILE_POINTS radii
+    profile_left_mm: np.ndarray
+    profile_right_mm: np.ndarray
+    origin: np.ndarray        # the frame: plane point of (u, w) = (0, 0)
+    u_axis: np.ndarray        # unit vectors in the plane
+    w_axis: np.ndarray
+    face_uw: np.ndarray       # the face chain in (u, w), between the corners
+
+    @property
+    def phi_deg(self) -> float:
+        return self.sign * 0.5 * (self.left.phi_lean_deg + self.right.phi_lean_deg)
+
+    @property
+    def dome_height_mm(self) -> float:
+        return self.sign * 0.5 * (self.rise_left_mm + self.rise_right_mm)
+
+    def to_plane(self, uw: np.ndarray) -> np.ndarray:
+        return self.origin + uw[:, :1] * self.u_axis + uw[:, 1:2] * self.w_axis
+
+
+def _chain(n: int, i: int, j: int) -> np.ndarray:
+    return np.arange(i, j + 1) if j >= i else np.r_[np.arange(i, n), np.arange(0, j + 1)]
+
+
+def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geometry:
+    n = len(pts)
+    if n < 50:
+        raise MeasureError(f"{source}: the actuator's outline has only {n} points")
+    px = 1.0 / px_per_mm
+    i0, i1 = int(np.argmin(pts[:, 0])), int(np.argmax(pts[:, 0]))
+    ch = [_chain(n, i0, i1), _chain(n, i1, i0)]
+    span = pts[i1, 0] - pts[i0, 0]
+    xm = 0.5 * (pts[i1, 0] + pts[i0, 0])
+    rms, fits = [], []
+    for c in ch:
+        q = pts[c]
+        mid = q[np.abs(q[:, 0] - xm) < 0.25 * span]
+        if len(mid) < 10:
+            raise MeasureError(f"{source}: the outline is not an actuator seen edge-on (no "
+                               "straight chord across it)")
+        cc, dd, res = line_fit(mid)
+        rms.append(float(np.sqrt(np.mean(res ** 2))))
+        fits.append((cc, dd))
+    k = int(np.argmin(rms))
+    chord_idx, face_idx = ch[k], ch[1 - k]
+    face_up = pts[face_idx, 1].mean() > pts[chord_idx, 1].mean()
+    # the chord's straight run: points within tolerance of the central line, contiguous
+    cc, dd = fits[k]
+    nn = np.array([-dd[1], dd[0]])
+    q = pts[chord_idx]
+    dist = (q - cc) @ nn
+    tol = max(4.0 * rms[k], 1.5 * px)
+    close = np.abs(dist) < tol
+    centre = int(np.argmin(np.abs(q[:, 0] - xm)))
+    lo = centre
+    while lo > 0 and close[lo - 1]:
+        lo -= 1
+    hi = centre
+    while hi < len(q) - 1 and close[hi + 1]:
+        hi += 1
+    trim = max(2, int(0.15 * (hi - lo)))
+    run = q[lo + trim: hi - trim + 1]
+    if len(run) < 10:
+        raise MeasureError(f"{source}: the outline's chord is too short to fit")
+    cc, dd, res = line_fit(run)
+    chord_rms = float(np.sqrt(np.mean(res ** 2)))
+    if dd[0] < 0:
+        dd = -dd
+    nn = np.array([-dd[1], dd[0]])
+    if (pts[face_idx].mean(axis=0) - cc) @ nn < 0:
+        nn = -nn
+    uw = np.c_[(pts - cc) @ dd, (pts - cc) @ nn]
+    # the face side's orientation in the frame: u grows to the right if nn is "up"
+    sign = 1 if face_up else -1
+    # walks: from inside the chord run outward (the chord chain runs in increasing contour
+    # order), past the rim's two corners, into the face as far as its middle
+    back = max(3, int(2.0 * px_per_mm))
+    rims = []
+    for end_pos, outward in ((lo, -1), (hi, +1)):
+        pos = int(np.clip(end_pos - outward * back, 0, len(chord_idx) - 1))
+        to_end = pos if outward < 0 else len(chord_idx) - 1 - pos
+        walk = (chord_idx[pos] + outward * np.arange(to_end + len(face_idx) // 2)) % n
+        rims.append(_rim(uw, walk, px_per_mm, source))
+    left, right = rims
+    if left.face_corner[0] > right.face_corner[0]:
+        left, right = right, left
+    # dome: apex of the face (a parabola through its top) above the face corners' line
+    fl, fr = np.array(left.face_corner), np.array(right.face_corner)
+    fu = uw[face_idx]
+    inside = (fu[:, 0] > fl[0]) & (fu[:, 0] < fr[0])
+    face = fu[inside]
+    if len(face) < 20:
+        raise MeasureError(f"{source}: the actuator's face between its rims is too short")
+    slope = (fr[1] - fl[1]) / (fr[0] - fl[0])
+    rise = face[:, 1] - (fl[1] + slope * (face[:, 0] - fl[0]))
+    top = rise >= np.max(rise) - 0.1 * max(np.ptp(rise), 4 * px)
+    sel = face[top]
+    if len(sel) >= 6 and np.ptp(sel[:, 0]) > 4 * px:
+        A = np.c_[sel[:, 0] ** 2, sel[:, 0], np.ones(len(sel))]
+        coef, *_ = np.linalg.lstsq(A, sel[:, 1], rcond=None)
+        if coef[0] < 0:
+            ua = -coef[1] / (2 * coef[0])
+            ua = float(np.clip(ua, sel[:, 0].min(), sel[:, 0].max()))
+        else:
+            ua = float(sel[np.argmax(sel[:, 1]), 0])
+        wa = float(np.polyval(coef, ua))
+        r = sel[:, 1] - A @ coef
+        rise_sig = float(np.sqrt(np.mean(r ** 2)) * math.sqrt(correlation_length(r) / len(sel)))
+    else:
+        ua, wa = float(sel[np.argmax(sel[:, 1]), 0]), float(np.max(sel[:, 1]))
+        rise_sig = px
+    rise_l, rise_r = wa - fl[1], wa - fr[1]
+    # profile: each half binned against r
+    axis_u = 0.5 * (fl[0] + fr[0])
+    Rf = 0.5 * (fr[0] - fl[0])
+    rg = np.linspace(0.0, 1.0, PROFILE_POINTS) * Rf
+    z = rise
+
+    def half(mask):
+        rr = np.abs(face[mask, 0] - axis_u)
+        zz = z[mask]
+        o = np.argsort(rr)
+        return np.interp(rg, rr[o], zz[o]) - (0.0)
+
+    pl = half(face[:, 0] <= axis_u)
+    pr = half(face[:, 0] >= axis_u)
+    return Geometry(convex_face="top" if sign > 0 else "bottom", sign=sign, left=left,
+                    right=right, rise_left_mm=float(rise_l), rise_right_mm=float(rise_r),
+                    rise_sigma_mm=rise_sig, chord_rms_mm=chord_rms, profile_r_mm=rg,
+                    profile_left_mm=pl, profile_right_mm=pr, origin=cc, u_axis=dd,
+                    w_axis=nn, face_uw=face)
+
+
+def _peaks(y: np.ndarray, height: float, distance: int) -> np.ndarray:
+    """Local maxima above ``height``, at least ``distance`` apart (the higher kept), in order."""
+    i = np.nonzero((y[1:-1] >= y[:-2]) & (y[1:-1] > y[2:]) & (y[1:-1] >= height))[0] + 1
+    keep: list[int] = []
+    for j in i[np.argsort(-y[i])]:
+        if all(abs(j - k) >= distance for k in keep):
+            keep.append(int(j))
+    return np.array(sorted(keep), dtype=int)
+
+
+def _rim(uw, walk, px_per_mm, source):
+    p = uw[walk]
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(seg)]
+    w = max(0.4, 4.0 / px_per_mm)           # tangent window, mm
+    ds = 1.0 / px_per_mm
+    sg = np.arange(0.0, s[-1], ds)
+    if len(sg) < 20:
+        raise MeasureError(f"{source}: the outline near a rim is too short to measure")
+    gx, gy = np.interp(sg, s, p[:, 0]), np.interp(sg, s, p[:, 1])
+    m = max(1, int(round(w / ds)))
+    tx = np.roll(gx, -m) - np.roll(gx, m)
+    ty = np.roll(gy, -m) - np.roll(gy, m)
+    th = np.unwrap(np.arctan2(ty, tx))
+    turn = np.full(len(sg), 0.0)
+    turn[2 * m:-2 * m] = np.abs(th[3 * m:len(sg) - m] - th[m:len(sg) - 3 * m])
+    peaks = _peaks(turn, math.radians(CORNER_TURN_DEG), 2 * m + 1)
+    if len(peaks) < 2:
+        raise MeasureError(f"{source}: the rim's corners could not be found in the outline "
+                           "(is the actuator edge-on, and its rim in focus?)")
+    c1, c2 = sg[peaks[0]], sg[peaks[1]]
+    # the straight middle of the rim face: clear of the corners' blur and of the rim circles'
+    # ellipses where a view slightly off edge-on bends the outline into them
+    margin = max(2 * w, RIM_TRIM * (c2 - c1))
+    sel = (sg > c1 + margin) & (sg < c2 - margin)
+    if sel.sum() < 8:
+        raise MeasureError(f"{source}: the rim face is too short in the photo to fit "
+                           f"({(c2 - c1):.1f} mm between its corners)")
+    q = np.c_[gx[sel], gy[sel]]
+    cen, d, res = line_fit(q)
+    if d[1] < 0:
+        d = -d
+    # outward: away from the chord's middle (u = 0)
+    out = 1.0 if cen[0] > 0 else -1.0
+    lean = math.degrees(math.atan2(out * d[0], d[1]))
+    tt = (q - cen) @ d
+    tau = correlation_length(res)
+    sig = float(np.sqrt(np.mean(res ** 2)) / math.sqrt(max(np.sum(tt ** 2) / tau, 1e-12)))
+    # corners: the rim line against the chord (w = 0) and against the face's first mm
+    t0 = -cen[1] / d[1] if abs(d[1]) > 1e-9 else 0.0
+    chord_corner = cen + t0 * d
+    fsel = (sg > c2 + margin) & (sg < c2 + margin + 1.5)
+    if fsel.sum() >= 4:
+        fc, fd, _ = line_fit(np.c_[gx[fsel], gy[fsel]])
+        A = np.array([d, -fd]).T
+        try:
+            tf = np.linalg.solve(A, fc - cen)
+            face_corner = cen + tf[0] * d
+        except np.linalg.LinAlgError:
+            face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
+    else:
+        face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
+    return Rim(phi_lean_deg=lean, sigma_deg=math.degrees(sig),
+               chord_corner=(float(chord_corner[0]), float(chord_corner[1])),
+               face_corner=(float(face_corner[0]), float(face_corner[1])), points=int(sel.sum()))

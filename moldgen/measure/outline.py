@@ -1,0 +1,83 @@
+"""The actuator's silhouette: segmented from the card behind it, located to sub-pixel
+precision along its normals, and mapped into the axis plane (mm).
+
+Segmentation: Otsu's threshold of the smoothed photo; the background is the class that holds
+most of the photo's border, the actuator the largest connected region of the other class once
+the marker and its margin are masked out (so a dark actuator on a light card and a light one on
+a dark card both work). The region's pixel contour is then moved, point by point, along its
+local normal to the grey level half-way between actuator and card (image.subpixel_edges).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from moldgen.measure import MeasureError
+from moldgen.measure.image import cv2, subpixel_edges
+from moldgen.measure.marker import Plane
+
+#: The actuator's region must cover at least this multiple of the marker's area (anything
+#: smaller is dust, a shadow or the tube, not the actuator).
+MIN_AREA_OF_MARKER = 0.5
+#: Contour smoothing half-window for the normals, px.
+NORMAL_HALF_WINDOW = 4
+
+
+@dataclass(frozen=True)
+class Outline:
+    px: np.ndarray        # (n, 2) sub-pixel outline, image px, in contour order (closed)
+    mask_area_px: float
+
+
+def find_outline(grey_s: np.ndarray, plane: Plane, source: str = "photo",
+                 blur_hint_px: float = 2.0) -> Outline:
+    cv = cv2()
+    img8 = np.clip(grey_s, 0, 255).astype(np.uint8)
+    t, binary = cv.threshold(img8, 0, 1, cv.THRESH_BINARY + cv.THRESH_OTSU)
+    border = np.concatenate([binary[0], binary[-1], binary[:, 0], binary[:, -1]])
+    fg_value = 0 if border.mean() > 0.5 else 1
+    mask = (binary == fg_value).astype(np.uint8)
+    # the marker, its black border and a margin of 1.5 cells round it
+    c = plane.corners_px
+    centre = c.mean(axis=0)
+    grown = centre + (c - centre) * (1.0 + 2 * 1.5 / 6.0)
+    cv.fillConvexPoly(mask, np.round(grown).astype(np.int32), 0)
+    mask = cv.morphologyEx(mask, cv.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, labels, stats, _ = cv.connectedComponentsWithStats(mask, connectivity=8)
+    if n <= 1:
+        raise MeasureError(f"{source}: no actuator outline found (nothing contrasts with the "
+                           "card beside the marker: pigment the silicone or change the card)")
+    areas = stats[1:, cv.CC_STAT_AREA]
+    k = int(np.argmax(areas)) + 1
+    area = float(areas[k - 1])
+    if area < MIN_AREA_OF_MARKER * plane.side_px ** 2:
+        raise MeasureError(f"{source}: no actuator outline found (the largest region that "
+                           f"contrasts with the card is {area:.0f} px, less than half the "
+                           "marker's area)")
+    x, y, w, h = (stats[k, cv.CC_STAT_LEFT], stats[k, cv.CC_STAT_TOP],
+                  stats[k, cv.CC_STAT_WIDTH], stats[k, cv.CC_STAT_HEIGHT])
+    H, W = mask.shape
+    if x <= 1 or y <= 1 or x + w >= W - 1 or y + h >= H - 1:
+        raise MeasureError(f"{source}: no complete actuator outline found (the region that "
+                           "contrasts with the card runs out of the frame: the card must fill "
+                           "the background round the actuator)")
+    region = (labels == k).astype(np.uint8)
+    contours, _ = cv.findContours(region, cv.RETR_EXTERNAL, cv.CHAIN_APPROX_NONE)
+    cont = max(contours, key=len).reshape(-1, 2).astype(float)
+    m = NORMAL_HALF_WINDOW
+    ext = np.r_[cont[-m:], cont, cont[:m]]
+    ker = np.ones(2 * m + 1) / (2 * m + 1)
+    sm = np.c_[np.convolve(ext[:, 0], ker, "valid"), np.convolve(ext[:, 1], ker, "valid")]
+    tan = np.roll(sm, -2, axis=0) - np.roll(sm, 2, axis=0)
+    tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
+    nor = np.c_[-tan[:, 1], tan[:, 0]]
+    half = float(np.clip(3.5 * blur_hint_px + 2.0, 5.0, 10.0))
+    off = subpixel_edges(grey_s, sm, nor, half=half)
+    ok = np.isfinite(off) & (np.abs(off) < half - 1.0)
+    if ok.sum() < 0.8 * len(off):
+        raise MeasureError(f"{source}: no clean actuator outline found (the edge could not be "
+                           f"located on {100 * (1 - ok.mean()):.0f} % of its length: out of "
+                           "focus, or a background with edges of its own)")
+    return Outline(px=sm[ok] + off[ok, None] * nor[ok], mask_area_px=area)
