@@ -233,11 +233,11 @@ def random_case(rng: np.random.Generator) -> dict:
     height = int(round(width * 2 / 3))
     D = float(rng.uniform(400.0, 800.0))
     marker = 30.0
-    gap = 10.0
-    mx = R0 + gap + marker / 2 + 2.0
+    gap = 16.0           # rim to the marker's edge (the card's margin is 1.5 cells of it)
+    mx = R0 + t + gap + marker / 2
     # the scene (actuator + marker) spans ~2 R0 + gap + 1.5 marker: frame it at 45-65 % of the
     # width, allowing for an 8 deg turn of the camera
-    scene_w = 2 * R0 + gap + 1.5 * marker + 8
+    scene_w = 2 * R0 + t + gap + 1.5 * marker + 8
     frac = float(rng.uniform(0.45, 0.6))
     f = frac * width * D / scene_w
     # the camera may turn by up to 8 deg and keep the scene in the frame: horizontally the

@@ -243,7 +243,11 @@ def _rim(uw, walk, px_per_mm, source):
     lean = math.degrees(math.atan2(out * d[0], d[1]))
     tt = (q - cen) @ d
     tau = correlation_length(res)
-    sig = float(np.sqrt(np.mean(res ** 2)) / math.sqrt(max(np.sum(tt ** 2) / tau, 1e-12)))
+    rms = float(np.sqrt(np.mean(res ** 2)))
+    sig = rms / math.sqrt(max(np.sum(tt ** 2) / tau, 1e-12))
+    # the residual's slow part (pixel phase, JPEG blocks) does not average out along a short
+    # face: at least the tilt of a residual of that size running end to end (uniform)
+    sig = max(sig, 2.0 * rms / (math.sqrt(3.0) * max(np.ptp(tt), 1e-9)))
     # corners: the rim line against the chord (w = 0) and against the face's first mm
     t0 = -cen[1] / d[1] if abs(d[1]) > 1e-9 else 0.0
     chord_corner = cen + t0 * d

@@ -48,6 +48,15 @@ class Plane:
     def to_image(self, pts: np.ndarray) -> np.ndarray:
         return _apply(np.linalg.inv(self.H), pts)
 
+    def affine(self) -> np.ndarray:
+        """The least-squares affine map through the corners (no perspective)."""
+        dst = marker_plane_corners(self.marker_mm)
+        A = np.c_[self.corners_px, np.ones(4)]
+        X, *_ = np.linalg.lstsq(A, dst, rcond=None)
+        H = np.eye(3)
+        H[:2, :] = X.T
+        return H
+
     def perturbed(self, rng: np.random.Generator, n: int) -> list[np.ndarray]:
         """Homographies from the corners moved by their standard error (Monte Carlo)."""
         dst = marker_plane_corners(self.marker_mm)

@@ -1,10 +1,11 @@
 """The actuator's silhouette: segmented from the card behind it, located to sub-pixel
 precision along its normals, and mapped into the axis plane (mm).
 
-Segmentation: Otsu's threshold of the smoothed photo; the background is the class that holds
-most of the photo's border, the actuator the largest connected region of the other class once
-the marker and its margin are masked out (so a dark actuator on a light card and a light one on
-a dark card both work). The region's pixel contour is then moved, point by point, along its
+Segmentation: the card's grey level is the median of the photo's border; the actuator is on
+the side (darker or lighter) with more pixels at least :data:`MIN_CONTRAST` from it, the marker
+and its margin masked out, thresholded half-way between the two levels (so a dark actuator on
+a light card and a light one on a dark card both work); the largest connected region is the
+actuator. The region's pixel contour is then moved, point by point, along its
 local normal to the grey level half-way between actuator and card (image.subpixel_edges).
 """
 
@@ -18,9 +19,11 @@ from moldgen.measure import MeasureError
 from moldgen.measure.image import cv2, subpixel_edges
 from moldgen.measure.marker import Plane
 
-#: The actuator's region must cover at least this multiple of the marker's area (anything
+#: The actuator's region must cover at least this fraction of the marker's area (anything
 #: smaller is dust, a shadow or the tube, not the actuator).
-MIN_AREA_OF_MARKER = 0.5
+MIN_AREA_OF_MARKER = 0.1
+#: Least grey-level difference between the actuator and the card.
+MIN_CONTRAST = 30.0
 #: Contour smoothing half-window for the normals, px.
 NORMAL_HALF_WINDOW = 4
 
@@ -34,16 +37,24 @@ class Outline:
 def find_outline(grey_s: np.ndarray, plane: Plane, source: str = "photo",
                  blur_hint_px: float = 2.0) -> Outline:
     cv = cv2()
-    img8 = np.clip(grey_s, 0, 255).astype(np.uint8)
-    t, binary = cv.threshold(img8, 0, 1, cv.THRESH_BINARY + cv.THRESH_OTSU)
-    border = np.concatenate([binary[0], binary[-1], binary[:, 0], binary[:, -1]])
-    fg_value = 0 if border.mean() > 0.5 else 1
-    mask = (binary == fg_value).astype(np.uint8)
-    # the marker, its black border and a margin of 1.5 cells round it
+    # the card: the photo's border; the actuator: the side (darker or lighter than the card)
+    # with more pixels far from it, the marker and its margin left out
+    border = np.concatenate([grey_s[0], grey_s[-1], grey_s[:, 0], grey_s[:, -1]])
+    bg = float(np.median(border))
+    keep = np.ones(grey_s.shape, np.uint8)
     c = plane.corners_px
     centre = c.mean(axis=0)
     grown = centre + (c - centre) * (1.0 + 2 * 1.5 / 6.0)
-    cv.fillConvexPoly(mask, np.round(grown).astype(np.int32), 0)
+    cv.fillConvexPoly(keep, np.round(grown).astype(np.int32), 0)
+    vals = grey_s[keep.astype(bool)]
+    dark, light = vals[vals < bg - MIN_CONTRAST], vals[vals > bg + MIN_CONTRAST]
+    if max(dark.size, light.size) == 0:
+        raise MeasureError(f"{source}: no actuator outline found (nothing differs from the card "
+                           f"by more than {MIN_CONTRAST:g} grey levels: pigment the silicone or "
+                           "change the card)")
+    fg = float(np.median(dark if dark.size >= light.size else light))
+    level = 0.5 * (bg + fg)
+    mask = ((grey_s < level) if fg < bg else (grey_s > level)).astype(np.uint8) * keep
     mask = cv.morphologyEx(mask, cv.MORPH_OPEN, np.ones((3, 3), np.uint8))
     n, labels, stats, _ = cv.connectedComponentsWithStats(mask, connectivity=8)
     if n <= 1:
@@ -54,7 +65,7 @@ def find_outline(grey_s: np.ndarray, plane: Plane, source: str = "photo",
     area = float(areas[k - 1])
     if area < MIN_AREA_OF_MARKER * plane.side_px ** 2:
         raise MeasureError(f"{source}: no actuator outline found (the largest region that "
-                           f"contrasts with the card is {area:.0f} px, less than half the "
+                           f"contrasts with the card is {area:.0f} px, less than a tenth of the "
                            "marker's area)")
     x, y, w, h = (stats[k, cv.CC_STAT_LEFT], stats[k, cv.CC_STAT_TOP],
                   stats[k, cv.CC_STAT_WIDTH], stats[k, cv.CC_STAT_HEIGHT])
