@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("moldgen.cli.simulate:simulate", "Finite-strain FE of the moulded section under pressure or volume."),
     "serve": ("moldgen.cli.serve:serve", "Serve the local design page: live model, 3D moulds, zip."),
     "calibrate": ("moldgen.cli.calibrate:calibrate", "Fit material constants to bench measurements (a test coupon)."),
+    "measure": ("moldgen.cli.measure:measure", "Phi and dome profile from edge-on photos with a marker."),
 }
 
 

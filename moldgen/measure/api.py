@@ -171,3 +171,146 @@ def _view_allowance_deg(geo, distance_mm: float) -> float:
     R = 0.5 * abs(geo.right.face_corner[0] - geo.left.face_corner[0])
     half = (R / distance_mm) ** 2 * abs(math.sin(2 * math.radians(geo.phi_deg))) / 2
     return math.degrees(half) / math.sqrt(3.0)
+
+
+# --- several photos -------------------------------------------------------------------------
+def read_conditions(path: str | Path) -> tuple[str, dict[str, float]]:
+    """``photo,pressure_kpa`` or ``photo,input_volume_ml``: (column, photo -> value)."""
+    label = f"conditions {path}"
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MeasureError(f"{label}: not a readable CSV file ({exc})") from None
+    if not rows:
+        raise MeasureError(f"{label}: empty (a header photo,pressure_kpa or "
+                           "photo,input_volume_ml, then one row per photo)")
+    head = [h.strip().lower() for h in rows[0]]
+    if len(head) != 2 or head[0] != "photo" or head[1] not in LOAD_COLUMNS:
+        raise MeasureError(f"{label}: header {','.join(head)!r}; expected photo,pressure_kpa "
+                           "or photo,input_volume_ml")
+    out: dict[str, float] = {}
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != 2:
+            raise MeasureError(f"{label} line {i}: {len(row)} values, expected 2")
+        try:
+            v = float(row[1])
+        except ValueError:
+            raise MeasureError(f"{label} line {i}: {row[1].strip()!r} is not a number") from None
+        if not (math.isfinite(v) and v >= 0):
+            raise MeasureError(f"{label} line {i}: {head[1]} {v:g} must be finite and >= 0")
+        out[row[0].strip()] = v
+    return head[1], out
+
+
+def condition_of(photo: str, table: dict[str, float]) -> float | None:
+    """The photo's value: by the path as given, else by its file name."""
+    if photo in table:
+        return table[photo]
+    name = Path(photo).name
+    hits = [v for k, v in table.items() if Path(k).name == name]
+    return hits[0] if len(hits) == 1 else None
+
+
+@dataclass(frozen=True)
+class Result:
+    measurements: tuple[Measurement, ...]
+    column: str | None                     # the load column (None: no conditions)
+    rows: tuple[dict, ...]                 # one per condition (views averaged)
+    views: tuple = ()                      # compare.ViewCheck per pair (--views 2)
+    predictions: tuple = ()                # compare.Prediction per photo (--design)
+    notes: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict:
+        return {"photos": [m.to_dict() for m in self.measurements], "rows": list(self.rows),
+                "load_column": self.column, "views": [v.to_dict() for v in self.views],
+                "predictions": [p.to_dict() for p in self.predictions],
+                "notes": list(self.notes)}
+
+    def csv_text(self) -> str:
+        """The rows in the CSV ``moldgen calibrate actuator`` reads."""
+        if self.column is None:
+            raise MeasureError("--out needs the photos' conditions (--conditions photos.csv): "
+                               "moldgen calibrate actuator reads phi against pressure_kpa or "
+                               "input_volume_ml")
+        cols = [self.column, "phi_deg"]
+        if all("dome_height_mm" in r for r in self.rows):
+            cols.append("dome_height_mm")
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(cols)
+        for r in sorted(self.rows, key=lambda r: r[self.column]):
+            w.writerow([repr(float(r[c])) for c in cols])
+        return buf.getvalue()
+
+
+def measure_all(photos, marker_mm: float, *, conditions: str | Path | None = None,
+                views: int = 1, design=None, material=None, h: float = 1.5,
+                distance_mm: float = MIN_VIEW_DISTANCE_MM, log=None) -> Result:
+    """Measure every photo (conditions checked first, so a missing one costs nothing)."""
+    from moldgen.measure.compare import compare_views, predict
+
+    photos = [str(p) for p in photos]
+    if not photos:
+        raise MeasureError("no photo given")
+    if views not in (1, 2):
+        raise MeasureError(f"--views {views}: 1 or 2")
+    if views == 2 and len(photos) % 2:
+        raise MeasureError(f"--views 2 takes the photos in pairs (view A, view B a quarter "
+                           f"turn later, at one condition): {len(photos)} photos given")
+    column, table = (None, {})
+    if conditions is not None:
+        column, table = read_conditions(conditions)
+        for p in photos:
+            if condition_of(p, table) is None:
+                raise MeasureError(f"photo {p}: no condition for it in {conditions} (a row "
+                                   f"'{Path(p).name},<{column}>')")
+    ms = []
+    for i, p in enumerate(photos):
+        m = measure_photo(p, marker_mm, seed=i, distance_mm=distance_mm)
+        if column is not None:
+            m = _with_condition(m, {column: condition_of(p, table)})
+        if log:
+            log(f"{p}: phi {m.phi_deg:+.2f} +- {COVERAGE_K * m.phi_u_deg:.2f} deg (95 %), "
+                f"{m.convex_face} face convex, dome {m.dome_height_mm:+.2f} mm "
+                f"({m.elapsed_s:.1f} s)")
+        ms.append(m)
+    groups = [ms[i:i + views] for i in range(0, len(ms), views)]
+    checks = tuple(compare_views(*g) for g in groups) if views == 2 else ()
+    if views == 2 and column is not None:
+        for g in groups:
+            if g[0].condition != g[1].condition:
+                raise MeasureError(f"--views 2: {g[0].photo} and {g[1].photo} are a pair but "
+                                   f"their conditions differ ({g[0].condition} and "
+                                   f"{g[1].condition})")
+    rows, notes = [], []
+    for g in groups:
+        row = {"photos": [m.photo for m in g],
+               "phi_deg": float(np.mean([m.phi_deg for m in g])),
+               "phi_u_deg": float(np.sqrt(np.mean([m.phi_u_deg ** 2 for m in g]))),
+               "convex_face": g[0].convex_face,
+               "dome_height_mm_visible_face": float(np.mean([m.dome_height_mm for m in g]))}
+        if column is not None:
+            row[column] = g[0].condition[column]
+        # the FE's dome height is the bottom face's: the photo shows it when it is convex
+        if all(m.convex_face == "bottom" for m in g):
+            row["dome_height_mm"] = row["dome_height_mm_visible_face"]
+        rows.append(row)
+    if column is not None and len({r[column] for r in rows}) != len(rows):
+        raise MeasureError(f"two photos (or pairs) share a {column}: one row per condition "
+                           "(--views 2 for two views of one condition)")
+    if any("dome_height_mm" not in r for r in rows):
+        notes.append("dome_height_mm is not written: with the top face convex the photo shows "
+                     "the top face's rise, while moldgen's dome height is the bottom face's, "
+                     "hidden behind the rim (the JSON has the visible face's rise)")
+    preds = ()
+    if design is not None:
+        preds = tuple(predict(design, m, material=material, h=h) for m in ms)
+    return Result(measurements=tuple(ms), column=column, rows=tuple(rows), views=checks,
+                  predictions=preds, notes=tuple(notes))
+
+
+def _with_condition(m: Measurement, cond: dict) -> Measurement:
+    import dataclasses
+
+    return dataclasses.replace(m, condition=cond)
