@@ -45,6 +45,10 @@ MIN_VIEW_DISTANCE_MM = 400.0
 #: Coverage factor of the stated interval (normal, 95 %).
 COVERAGE_K = 2.0
 LOAD_COLUMNS = ("pressure_kpa", "input_volume_ml")
+#: The chord's middle half may bow off a line by this RMS, px (edge noise is ~0.05 px; a
+#: camera 1 deg above the rim's plane bows it by ~0.1 px at these scales): more, and the
+#: outline is not an axisymmetric actuator seen edge-on.
+CHORD_MAX_BOW_PX = 1.0
 
 
 @dataclass(frozen=True)
@@ -68,11 +72,17 @@ class Measurement:
     profile_z_mm: tuple                # signed as the dome: +up for the top face
     profile_u_mm: tuple                # per point: half the left-right difference (+ marker)
     chord_rms_mm: float
+    chord_bow_px: float                # the chord's middle half off a line, RMS px
     condition: dict = field(default_factory=dict)
     outline_px: np.ndarray | None = field(default=None, repr=False, compare=False)
     geometry: object = field(default=None, repr=False, compare=False)
     plane: object = field(default=None, repr=False, compare=False)
     elapsed_s: float = 0.0
+
+    @property
+    def chord_straight(self) -> bool:
+        """An axisymmetric actuator seen edge-on has a straight chord (the rim's circle)."""
+        return self.chord_bow_px <= CHORD_MAX_BOW_PX
 
     @property
     def phi_interval(self) -> tuple[float, float]:
@@ -96,7 +106,8 @@ class Measurement:
                 "rim_thickness_mm": self.rim_thickness_mm,
                 "profile": {"r_mm": list(self.profile_r_mm), "z_mm": list(self.profile_z_mm),
                             "u_mm": list(self.profile_u_mm)},
-                "chord_rms_mm": self.chord_rms_mm, "elapsed_s": self.elapsed_s}
+                "chord_rms_mm": self.chord_rms_mm, "chord_bow_px": self.chord_bow_px,
+                "chord_straight": self.chord_straight, "elapsed_s": self.elapsed_s}
 
 
 def measure_photo(path: str | Path, marker_mm: float, *, seed: int = 0,
@@ -163,7 +174,8 @@ def measure_photo(path: str | Path, marker_mm: float, *, seed: int = 0,
         dome_u_mm=math.sqrt(sum(v * v for v in dparts.values())), dome_parts_mm=dparts,
         rim_thickness_mm=thick, profile_r_mm=tuple(float(v) for v in geo.profile_r_mm),
         profile_z_mm=tuple(float(v) for v in prof), profile_u_mm=tuple(float(v) for v in prof_u),
-        chord_rms_mm=geo.chord_rms_mm, outline_px=out.px, geometry=geo, plane=plane,
+        chord_rms_mm=geo.chord_rms_mm, chord_bow_px=geo.chord_bow_mm * plane.px_per_mm,
+        outline_px=out.px, geometry=geo, plane=plane,
         elapsed_s=time.perf_counter() - t0)
 
 
@@ -265,11 +277,15 @@ def measure_all(photos, marker_mm: float, *, conditions: str | Path | None = Non
             if condition_of(p, table) is None:
                 raise MeasureError(f"photo {p}: no condition for it in {conditions} (a row "
                                    f"'{Path(p).name},<{column}>')")
-    ms = []
+    ms, notes = [], []
     for i, p in enumerate(photos):
         m = measure_photo(p, marker_mm, seed=i, distance_mm=distance_mm)
         if column is not None:
             m = _with_condition(m, {column: condition_of(p, table)})
+        if not m.chord_straight:
+            notes.append(f"{p}: the chord bows {m.chord_bow_px:.1f} px RMS off a line (more "
+                         f"than {CHORD_MAX_BOW_PX:g}): not an axisymmetric actuator seen "
+                         "edge-on (tilted camera, or a non-axisymmetric shape)")
         if log:
             log(f"{p}: phi {m.phi_deg:+.2f} +- {COVERAGE_K * m.phi_u_deg:.2f} deg (95 %), "
                 f"{m.convex_face} face convex, dome {m.dome_height_mm:+.2f} mm "
@@ -283,7 +299,7 @@ def measure_all(photos, marker_mm: float, *, conditions: str | Path | None = Non
                 raise MeasureError(f"--views 2: {g[0].photo} and {g[1].photo} are a pair but "
                                    f"their conditions differ ({g[0].condition} and "
                                    f"{g[1].condition})")
-    rows, notes = [], []
+    rows = []
     for g in groups:
         row = {"photos": [m.photo for m in g],
                "phi_deg": float(np.mean([m.phi_deg for m in g])),

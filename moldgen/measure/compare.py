@@ -103,6 +103,9 @@ def compare_views(a, b) -> ViewCheck:
     dphi, uphi = a.phi_deg - b.phi_deg, math.hypot(a.phi_u_deg, b.phi_u_deg)
     dh, uh = a.dome_height_mm - b.dome_height_mm, math.hypot(a.dome_u_mm, b.dome_u_mm)
     why = []
+    for m in (a, b):
+        if not m.chord_straight:
+            why.append(f"the chord of {m.photo} bows {m.chord_bow_px:.1f} px RMS off a line")
     if a.convex_face != b.convex_face:
         why.append(f"the convex face differs ({a.convex_face} in one view, {b.convex_face} in "
                    "the other)")

@@ -35,9 +35,10 @@ import numpy as np
 from moldgen.measure import MeasureError
 from moldgen.measure.image import correlation_length, line_fit
 
-#: A corner turns the outline's tangent by at least this much within the window (a rim face
-#: leaning 72 deg meets the chord at 18 deg).
-CORNER_TURN_DEG = 10.0
+#: A corner turns the outline's tangent by at least this much within the window: a rim face
+#: leaning 72 deg meets the chord at 18 deg, which a view a little off edge-on rounds to ~8 deg
+#: (the chord's ends curve into the rim circle's ellipse); the edge noise turns it by ~3 deg.
+CORNER_TURN_DEG = 6.0
 #: Fraction of the rim face (between its corners) left out at each end of the line fit.
 RIM_TRIM = 0.2
 #: Profile samples (r / R from 0 to 1).
@@ -63,6 +64,7 @@ class Geometry:
     rise_right_mm: float
     rise_sigma_mm: float
     chord_rms_mm: float
+    chord_bow_mm: float       # RMS off a line of the chord's middle half (its straightness)
     profile_r_mm: np.ndarray  # PROFILE_POINTS radii
     profile_left_mm: np.ndarray
     profile_right_mm: np.ndarray
@@ -191,7 +193,8 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
     pr = half(face[:, 0] >= axis_u)
     return Geometry(convex_face="top" if sign > 0 else "bottom", sign=sign, left=left,
                     right=right, rise_left_mm=float(rise_l), rise_right_mm=float(rise_r),
-                    rise_sigma_mm=rise_sig, chord_rms_mm=chord_rms, profile_r_mm=rg,
+                    rise_sigma_mm=rise_sig, chord_rms_mm=chord_rms, chord_bow_mm=rms[k],
+                    profile_r_mm=rg,
                     profile_left_mm=pl, profile_right_mm=pr, origin=cc, u_axis=dd,
                     w_axis=nn, face_uw=face)
 
