@@ -24,7 +24,7 @@ SS = 4
 
 
 # --- bodies -------------------------------------------------------------------------------
-def cap_section(phi_deg: float, R0: float, t: float, n: int = 400) -> np.ndarray:
+def cap_section(phi_deg: float, R0: float, t: float, n: int = 200) -> np.ndarray:
     """Diametral section of a plate of thickness t whose mid-surface is a spherical cap of arc
     half-length R0 and rim slope phi (positive: top convex); rim faces along the normals.
     Closed polygon (s, z), apex of the mid-surface at z = 0."""
@@ -57,7 +57,7 @@ def axisymmetric(section: np.ndarray):
     return lambda theta: section
 
 
-def rings_of(section: np.ndarray, step: float = 0.5, frac: float = 0.0) -> list:
+def rings_of(section: np.ndarray, step: float = 1.0, frac: float = 0.0) -> list:
     """Circles (r, z) at the section's vertices with r >= frac of the largest (densified)."""
     sec = densify(section, step)
     rmax = np.max(np.abs(sec[:, 0]))
@@ -134,9 +134,8 @@ class Scene:
     white: float = 240.0
     black: float = 25.0
     view_deg: float = 0.0        # the body turned about its axis (a second view: +90)
-    n_theta: int = 120
-    #: azimuths of the diametral sections, about the view's plane (the sections far from it
-    #: add nothing to an axisymmetric body's silhouette that the rings do not)
+    n_theta: int = 180
+    #: azimuths of the diametral sections, about the view's plane
     theta_half_range_deg: float = 90.0
     #: (r, z) circles of the body's surface drawn filled (an axisymmetric body): the union of
     #: diametral sections leaves slits between neighbouring azimuths where the silhouette is
@@ -186,7 +185,7 @@ def render(scene: Scene, cam: Camera, *, blur=1.0, noise=3.0, quality=90, seed=0
         a = th + math.radians(scene.view_deg)
         X = np.c_[sec[:, 0] * math.cos(a), sec[:, 0] * math.sin(a), sec[:, 1]]
         body.append(cam.project(X))
-    ang = np.linspace(0.0, 2 * math.pi, 240, endpoint=False)
+    ang = np.linspace(0.0, 2 * math.pi, 180, endpoint=False)
     for r, z in scene.rings:
         X = np.c_[r * np.cos(ang), r * np.sin(ang), np.full(len(ang), z)]
         body.append(cam.project(X))
@@ -200,8 +199,7 @@ def render(scene: Scene, cam: Camera, *, blur=1.0, noise=3.0, quality=90, seed=0
     draw = ImageDraw.Draw(canvas)
 
     def xy(p):
-        q = (p - [x0, y0] + 0.5) * SS - 0.5
-        return [tuple(v) for v in q]
+        return ((p - [x0, y0] + 0.5) * SS - 0.5).ravel().tolist()
     for p, g in polys:
         draw.polygon(xy(p), fill=int(round(g)))
     for p in body:
@@ -253,10 +251,27 @@ def random_case(rng: np.random.Generator) -> dict:
     cam = camera(width, height, f, target=(mx / 2, 0.0), D=D, yaw=yaw, pitch=pitch,
                  roll=roll, dx=float(rng.uniform(-2, 2)), dz=float(rng.uniform(-2, 2)), k1=k1)
     sec = cap_section(phi, R0, t)
-    scene = Scene(body=axisymmetric(sec), marker_mm=marker, rings=rings_of(sec), n_theta=41,
-                  theta_half_range_deg=25.0,
+    scene = Scene(body=axisymmetric(sec), marker_mm=marker, rings=rings_of(sec),
                   marker_at=(mx, 0.0), marker_id=int(rng.integers(0, 50)))
     return {"scene": scene, "camera": cam, "truth": cap_truth(phi, R0, t),
             "blur": float(rng.uniform(0.8, 2.0)), "noise": float(rng.uniform(2.0, 6.0)),
             "quality": int(rng.integers(75, 96)), "R0": R0, "t": t, "D": D,
             "yaw": yaw, "pitch": pitch, "k1": k1, "width": width}
+
+
+def fe_section(loop) -> np.ndarray:
+    """The diametral section (s, z) of an FE outline loop ((r...), (z...)) of a solid disk
+    (bottom from the axis to the rim, the rim, the top back to the axis, the axis)."""
+    r, z = (np.asarray(v, dtype=float) for v in loop)
+    top = next(i for i in range(1, len(r)) if r[i] < 1e-9)
+    half = np.c_[r[: top + 1], z[: top + 1]]
+    mirror = np.c_[-half[-2:0:-1, 0], half[-2:0:-1, 1]]
+    return np.r_[half, mirror]
+
+
+def framed_camera(R: float, t: float, width: int = 3000, D: float = 600.0, frac: float = 0.5,
+                  marker: float = 30.0, gap: float = 16.0, **kw):
+    """A camera framing an actuator of radius ~R and a marker beside it; (camera, marker x)."""
+    mx = R + t + gap + marker / 2
+    f = frac * width * D / (2 * R + t + gap + 1.5 * marker + 8)
+    return camera(width, int(round(width * 2 / 3)), f, target=(mx / 2, 0.0), D=D, **kw), mx

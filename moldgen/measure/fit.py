@@ -8,15 +8,18 @@ straight line. So:
    straighter one is the **chord** (a line fitted to its straight run), the other the **face**;
    the face on the marker's upper side means the top face is convex;
 2. in the chord's frame (u along it, w towards the face) each end of the outline is walked
-   from the chord outward: the two **corners** of the rim are the first two peaks of the
-   tangent's turning, and the **rim face** is the straight run between them;
-3. **phi** at each rim is the rim face's lean from the chord's normal -- the direction from the
-   rim's chord corner to its face corner, the FE's definition (simulate/run.py ``measure``: the
-   rim's top node minus its bottom node) -- positive outward; phi = +lean with the top face
-   convex, -lean with the bottom face convex, as moldgen simulate signs it;
-4. the corners are the intersections of the rim line with the chord line and with a line
-   fitted to the face's first millimetres; the **dome height** is the face's apex (a parabola
-   through its top) above the line through the two face corners, signed as phi;
+   from the chord outward, and the tangent's turning over a short window computed: the rim's
+   **chord corner** is the first turning peak, its **face corner** the sharpest peak after it;
+   between them runs the rim face, straight on a plate, curved (and kinked at the layers) on a
+   real actuator's bulging rim;
+3. the chord corner is the intersection of the chord line with a line fitted to the rim face's
+   first stretch past the corner's blur; the face corner that of a line through its last
+   stretch with the face's first millimetres (a parabola in arc length, extrapolated back);
+4. **phi** at each rim is the lean of the chord corner -> face corner direction from the
+   chord's normal, positive outward -- the FE's definition (simulate/run.py ``measure``: the
+   rim's top node minus its bottom node); phi = +lean with the top face convex, -lean with the
+   bottom face convex, as moldgen simulate signs it; the **dome height** is the face's apex (a
+   parabola through its top) above the line through the two face corners, signed as phi;
 5. the **profile** is that rise against the distance from the axis (the mid-point of the face
    corners), left and right halves binned separately and averaged.
 
@@ -39,8 +42,11 @@ from moldgen.measure.image import correlation_length, line_fit
 #: leaning 72 deg meets the chord at 18 deg, which a view a little off edge-on rounds to ~8 deg
 #: (the chord's ends curve into the rim circle's ellipse); the edge noise turns it by ~3 deg.
 CORNER_TURN_DEG = 6.0
-#: Fraction of the rim face (between its corners) left out at each end of the line fit.
-RIM_TRIM = 0.2
+#: The outline is rounded this far (arc length) each side of a corner by the blur: the rim's
+#: window lines start beyond it, and run a short stretch (a real rim bulges and is kinked at
+#: its layers, so the line through a short stretch next to the corner is the corner's).
+CORNER_BLUR_MM = 0.3
+CORNER_BLUR_PX = 4.0
 #: Profile samples (r / R from 0 to 1).
 PROFILE_POINTS = 21
 
@@ -183,11 +189,15 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
     rg = np.linspace(0.0, 1.0, PROFILE_POINTS) * Rf
     z = rise
 
+    blur = max(0.8, 8.0 * px)                # the corners' rounding, mm along u
+
     def half(mask):
         rr = np.abs(face[mask, 0] - axis_u)
         zz = z[mask]
+        keep = rr < Rf - blur
+        rr, zz = np.r_[rr[keep], Rf], np.r_[zz[keep], 0.0]     # the corner: on the line
         o = np.argsort(rr)
-        return np.interp(rg, rr[o], zz[o]) - (0.0)
+        return np.interp(rg, rr[o], zz[o])
 
     pl = half(face[:, 0] <= axis_u)
     pr = half(face[:, 0] >= axis_u)
@@ -229,42 +239,64 @@ def _rim(uw, walk, px_per_mm, source):
     if len(peaks) < 2:
         raise MeasureError(f"{source}: the rim's corners could not be found in the outline "
                            "(is the actuator edge-on, and its rim in focus?)")
-    c1, c2 = sg[peaks[0]], sg[peaks[1]]
-    # the straight middle of the rim face: clear of the corners' blur and of the rim circles'
-    # ellipses where a view slightly off edge-on bends the outline into them
-    margin = max(2 * w, RIM_TRIM * (c2 - c1))
-    sel = (sg > c1 + margin) & (sg < c2 - margin)
-    if sel.sum() < 8:
+    # the chord corner: the first corner; the face corner: the sharpest after it (the rim face
+    # between them may be curved -- an FE rim bulges where the channel layer is bonded -- and
+    # may carry kinks of its own)
+    c1 = sg[peaks[0]]
+    later = peaks[1:]
+    c2 = sg[later[np.argmax(turn[later])]]
+    L = c2 - c1
+    mc = max(CORNER_BLUR_MM, CORNER_BLUR_PX / px_per_mm)   # the corners' blur, mm of arc
+    Lw = float(np.clip(0.08 * (L - 2 * mc), 0.4, 0.8))
+    if L - 2 * mc < 2 * 0.4:
         raise MeasureError(f"{source}: the rim face is too short in the photo to fit "
-                           f"({(c2 - c1):.1f} mm between its corners)")
-    q = np.c_[gx[sel], gy[sel]]
-    cen, d, res = line_fit(q)
-    if d[1] < 0:
-        d = -d
-    # outward: away from the chord's middle (u = 0)
-    out = 1.0 if cen[0] > 0 else -1.0
-    lean = math.degrees(math.atan2(out * d[0], d[1]))
-    tt = (q - cen) @ d
-    tau = correlation_length(res)
-    rms = float(np.sqrt(np.mean(res ** 2)))
-    sig = rms / math.sqrt(max(np.sum(tt ** 2) / tau, 1e-12))
-    # the residual's slow part (pixel phase, JPEG blocks) does not average out along a short
-    # face: at least the tilt of a residual of that size running end to end (uniform)
-    sig = max(sig, 2.0 * rms / (math.sqrt(3.0) * max(np.ptp(tt), 1e-9)))
-    # corners: the rim line against the chord (w = 0) and against the face's first mm
-    t0 = -cen[1] / d[1] if abs(d[1]) > 1e-9 else 0.0
-    chord_corner = cen + t0 * d
-    fsel = (sg > c2 + margin) & (sg < c2 + margin + 1.5)
-    if fsel.sum() >= 4:
-        fc, fd, _ = line_fit(np.c_[gx[fsel], gy[fsel]])
-        A = np.array([d, -fd]).T
-        try:
-            tf = np.linalg.solve(A, fc - cen)
-            face_corner = cen + tf[0] * d
-        except np.linalg.LinAlgError:
-            face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
-    else:
-        face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
+                           f"({L:.1f} mm between its corners)")
+    nrm_of = lambda dd: np.array([-dd[1], dd[0]])      # noqa: E731
+
+    def window(lo, hi):
+        sel = (sg > lo) & (sg < hi)
+        q = np.c_[gx[sel], gy[sel]]
+        cen, dd, res = line_fit(q)
+        if dd[1] < 0:
+            dd = -dd
+        return cen, dd, float(np.sqrt(np.mean(res ** 2))), int(sel.sum()), res
+    cb, db, rms_b, nb, res_b = window(c1 + mc, c1 + mc + Lw)
+    ct, dt, rms_t, nt, res_t = window(c2 - mc - Lw, c2 - mc)
+    # the chord corner: line B against the chord (w = 0)
+    tb = -cb[1] / db[1] if abs(db[1]) > 1e-9 else 0.0
+    chord_corner = cb + tb * db
+    # the face corner: the face's first millimetres past the corner's blur (a parabola in arc
+    # length, which a curved face needs), extrapolated back to line T
+    fsel = (sg > c2 + mc) & (sg < c2 + mc + 3.0)
+    face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
+    nt_ = nrm_of(dt)
+    if fsel.sum() >= 6:
+        ss = sg[fsel] - c2
+        q2 = np.c_[gx[fsel], gy[fsel]] - ct
+        dist, along = q2 @ nt_, q2 @ dt
+        cd = np.polyfit(ss, dist, 2)
+        roots = np.roots(cd) if abs(cd[0]) > 1e-12 else np.array([-cd[2] / cd[1]])
+        roots = roots[np.isreal(roots)].real
+        if roots.size:
+            s0 = float(roots[np.argmin(np.abs(roots))])
+            if abs(s0) < 2 * mc + 1.0:
+                face_corner = ct + float(np.polyval(np.polyfit(ss, along, 2), s0)) * dt
+    v = face_corner - chord_corner
+    out = 1.0 if chord_corner[0] > 0 else -1.0      # outward: away from the chord's middle
+    lean = math.degrees(math.atan2(out * v[0], v[1]))
+    # each corner's error: its window line's offset error carried to the corner (the
+    # residual, statistically and -- its slow part -- as a tilt over the window), across the
+    # angle at which the line meets the other
+    def corner_sigma(rms, n, res, lever, sin_angle):
+        tau = correlation_length(res)
+        stat = rms * math.sqrt(tau / max(n, 1) * (1 + 12 * (lever / Lw) ** 2))
+        tilt = 2 * rms * lever / (math.sqrt(3.0) * Lw)
+        return math.hypot(stat, tilt, rms) / max(abs(sin_angle), 0.2)
+    sin_b = db[1]                                   # line B against the chord (u axis)
+    sin_t = 1.0                                     # the face meets the rim at ~90 deg
+    sb = corner_sigma(rms_b, nb, res_b, mc + Lw / 2, sin_b)
+    st = corner_sigma(rms_t, nt, res_t, mc + Lw / 2, sin_t)
+    sig = math.hypot(sb, st) / max(np.linalg.norm(v), 1e-9)
     return Rim(phi_lean_deg=lean, sigma_deg=math.degrees(sig),
                chord_corner=(float(chord_corner[0]), float(chord_corner[1])),
-               face_corner=(float(face_corner[0]), float(face_corner[1])), points=int(sel.sum()))
+               face_corner=(float(face_corner[0]), float(face_corner[1])), points=nb + nt)
