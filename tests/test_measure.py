@@ -255,3 +255,131 @@ def test_help_predict_build_do_not_import_cv2(tmp_path):
             " or m.startswith('moldgen.measure')]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=300)
+
+
+# --- round trip -------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_round_trip_photos_to_material(tmp_path, monkeypatch):
+    """Photos of the FE's deformed sections for a known material (the default x 1.3) ->
+    measure -> CSV -> calibrate actuator (from the default material) -> material.toml: mu0
+    within 10 % of the truth (the sheet's stiffness is not fitted: three angles carry one
+    constant)."""
+    import dataclasses
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", str(tmp_path / "cache"))
+    from moldgen.simulate import run
+    from moldgen.simulate.material import DEFAULT_MATERIAL, load_material, material
+    from moldgen.spec import DesignSpec
+
+    spec = DesignSpec()
+    truth = material(DEFAULT_MATERIAL).scaled(1.3)
+    loads = [5.0, 10.0, 15.0]
+    sim = run.simulate(spec, pressures=loads, material=truth, h=1.5)
+    assert sim.stopped is None
+    rows = ["photo,pressure_kpa"]
+    photos = []
+    for i, st in enumerate(sim.steps):
+        sec = mr.fe_section(st.outline[0])
+        cam, mx = mr.framed_camera(spec.R, spec.h_s + spec.h_f, width=3000, yaw=2.0 - i,
+                                   pitch=1.0, k1=-0.02)
+        sc = mr.Scene(body=mr.axisymmetric(sec), rings=mr.rings_of(sec), marker_at=(mx, 0.0))
+        p = tmp_path / f"p{i}.jpg"
+        mr.render(sc, cam, blur=1.2, noise=3.0, quality=90, seed=i, path=p)
+        photos.append(str(p))
+        rows.append(f"p{i}.jpg,{st.pressure_kpa:g}")
+    (tmp_path / "photos.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "report.json").write_text(json.dumps({"spec": spec.to_dict()}))
+    csv_path = tmp_path / "m" / "measured.csv"
+    r = CliRunner().invoke(main, ["measure", *photos, "--marker-mm", "30", "--conditions",
+                                  str(tmp_path / "photos.csv"), "--out", str(csv_path), "--json"])
+    assert r.exit_code == 0, r.output
+    measured = json.loads(r.stdout)["photos"]
+    for m, st in zip(measured, sim.steps):
+        print(f"P {st.pressure_kpa:g} kPa: FE phi {st.phi_deg:.2f}, measured {m['phi_deg']:.2f} "
+              f"+- {2 * m['phi_u_deg']:.2f}")
+    r = CliRunner().invoke(main, ["calibrate", "actuator", str(csv_path), "--design",
+                                  str(tmp_path / "report.json"), "--mesh-size", "1.5",
+                                  "--no-fit-sheet", "--out",
+                                  str(tmp_path / "cal")])
+    assert r.exit_code == 0, r.output
+    fitted = load_material(str(tmp_path / "cal" / "material.toml"))
+    print(f"mu0: truth {truth.mu0:.4g} kPa, fitted {fitted.mu0:.4g} kPa "
+          f"({100 * (fitted.mu0 / truth.mu0 - 1):+.1f} %)")
+    assert fitted.mu0 == pytest.approx(truth.mu0, rel=0.10)
+    assert dataclasses.is_dataclass(fitted)
+
+
+# --- the photo kit ----------------------------------------------------------------------------
+def _raster(rects, px_per_mm: float, size_mm) -> np.ndarray:
+    """White page with black rectangles (x, y, w, h in mm, y down) drawn at px_per_mm."""
+    from PIL import Image, ImageDraw
+
+    W, H = (int(round(v * px_per_mm)) for v in size_mm)
+    img = Image.new("L", (W, H), 255)
+    d = ImageDraw.Draw(img)
+    for x, y, w, h in rects:
+        d.rectangle([x * px_per_mm, y * px_per_mm, (x + w) * px_per_mm - 1,
+                     (y + h) * px_per_mm - 1], fill=0)
+    return np.asarray(img)
+
+
+def _detect(img):
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),
+                                  cv2.aruco.DetectorParameters())
+    corners, ids, _ = det.detectMarkers(img)
+    assert ids is not None and len(ids) == 1
+    c = corners[0].reshape(4, 2)
+    return int(np.ravel(ids)[0]), float(np.mean(np.linalg.norm(c - np.roll(c, -1, 0), axis=1)))
+
+
+def test_photo_kit(tmp_path):
+    """The sheet's marker (SVG and PDF, read back by their own rectangles) is ArUco 4x4_50 id 0
+    at the stated side, 1:1, with a 50 mm bar; the stand is a closed solid whose card slot's
+    front wall is the plane y = 0 (the axis plane facing the camera)."""
+    import trimesh
+
+    from moldgen.measure.kit import stand_geometry
+
+    res = CliRunner().invoke(main, ["measure", "--kit", str(tmp_path / "kit"), "--marker-mm",
+                                    "40"])
+    assert res.exit_code == 0, res.output
+    kit = tmp_path / "kit"
+    svg = (kit / "photo-sheet.svg").read_text()
+    assert "side 40 mm" in svg
+    rects = [tuple(float(v) for v in m.groups()) for m in re.finditer(
+        r'<rect x="([\d.]+)" y="([\d.]+)" width="([\d.]+)" height="([\d.]+)" fill="black"', svg)]
+    bar = [r for r in rects if r[2] == 50.0]
+    assert len(bar) == 1 and bar[0][3] == 3.0
+    cells = [r for r in rects if r not in bar]
+    assert all(abs(w - 40 / 6) < 1e-3 and abs(h - 40 / 6) < 1e-3 for _, _, w, h in cells)
+    mid, side = _detect(_raster(cells, 10.0, (210, 297)))
+    assert mid == 0 and side == pytest.approx(400.0, abs=3.0)
+    # the PDF: the same cells in points (72 per inch), y up from the page's bottom
+    pdf = (kit / "photo-sheet.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF-1.4") and pdf.rstrip().endswith(b"%%EOF")
+    k = 72 / 25.4
+    pr = [tuple(float(v) for v in m.groups()) for m in re.finditer(
+        rb"([\d.]+) ([\d.]+) ([\d.]+) ([\d.]+) re f", pdf)]
+    pcells = [(x / k, 297 - (y + h) / k, w / k, h / k) for x, y, w, h in pr
+              if abs(w / k - 40 / 6) < 1e-3]
+    assert len(pcells) == len(cells)
+    assert any(abs(w / k - 50) < 1e-3 and abs(h / k - 3) < 1e-3 for _, _, w, h in pr)
+    assert _detect(_raster(pcells, 10.0, (210, 297)))[0] == 0
+    # the stand
+    mesh = trimesh.load(kit / "photo-stand.stl")
+    assert mesh.is_watertight and mesh.volume > 0
+    g = stand_geometry(None, 40.0)
+    x = g["card_x0"] + 0.5 * g["card_w"]
+    import manifold3d as m3d
+
+    solid = m3d.Manifold(m3d.Mesh(vert_properties=np.asarray(mesh.vertices, np.float32),
+                                  tri_verts=np.asarray(mesh.faces, np.uint32)))
+
+    def filled(p):      # a 0.2 mm cube at p: how much of it is stand
+        cube = m3d.Manifold.cube((0.2, 0.2, 0.2), True).translate(tuple(p))
+        return (solid ^ cube).volume() / 0.008
+    probe = [(x, -0.15, 8.0), (x, 0.15, 8.0), (x, 0.15, 2.0)]
+    fills = [filled(p) for p in probe]
+    assert fills == pytest.approx([1.0, 0.0, 1.0], abs=1e-6)   # wall in front, slot, floor
+    md = (kit / "photo-kit.md").read_text()
+    assert "## Measure (moldgen measure)" in md and "edge-on" in md
