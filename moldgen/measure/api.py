@@ -10,6 +10,9 @@ Uncertainty of phi (and likewise of the dome height), from the data of each phot
 * **perspective**: half the change of phi when the homography's projective terms are dropped
   (an affine map through the same corners): how much the answer leans on the perspective read
   off the small marker and carried over the actuator, which lens distortion also bends;
+* **elevation**: the camera's height over the rim's plane, read off the chord's curvature
+  (the rim circle's ellipse), leans the rim's silhouette out by ~tan(phi) e^2 / 2: a uniform
+  allowance of twice that (the renders' worst case);
 * **view**: the near-orthographic allowance at the camera distance (:data:`MIN_VIEW_DISTANCE_MM`
   unless the user states it), uniform;
 * **rims**: half the disagreement of the two rims, |phi_L - phi_R| / 2 (what the photo's
@@ -73,6 +76,7 @@ class Measurement:
     profile_u_mm: tuple                # per point: half the left-right difference (+ marker)
     chord_rms_mm: float
     chord_bow_px: float                # the chord's middle half off a line, RMS px
+    elevation_deg: float               # the camera over the rim's plane (from the chord)
     condition: dict = field(default_factory=dict)
     outline_px: np.ndarray | None = field(default=None, repr=False, compare=False)
     geometry: object = field(default=None, repr=False, compare=False)
@@ -107,7 +111,8 @@ class Measurement:
                 "profile": {"r_mm": list(self.profile_r_mm), "z_mm": list(self.profile_z_mm),
                             "u_mm": list(self.profile_u_mm)},
                 "chord_rms_mm": self.chord_rms_mm, "chord_bow_px": self.chord_bow_px,
-                "chord_straight": self.chord_straight, "elapsed_s": self.elapsed_s}
+                "chord_straight": self.chord_straight,
+                "camera_elevation_deg": self.elevation_deg, "elapsed_s": self.elapsed_s}
 
 
 def measure_photo(path: str | Path, marker_mm: float, *, seed: int = 0,
@@ -154,7 +159,8 @@ def measure_photo(path: str | Path, marker_mm: float, *, seed: int = 0,
     phi_l, phi_r = geo.sign * L.phi_lean_deg, geo.sign * R.phi_lean_deg
     parts = {"fit": 0.5 * math.hypot(L.sigma_deg, R.sigma_deg), "marker": sd_phi_m,
              "rims": 0.5 * abs(phi_l - phi_r), "perspective": persp_phi,
-             "view": _view_allowance_deg(geo, distance_mm)}
+             "view": _view_allowance_deg(geo, distance_mm),
+             "elevation": _elevation_allowance_deg(geo)}
     dparts = {"fit": geo.rise_sigma_mm, "marker": sd_dome_m,
               "rims": 0.5 * abs(geo.rise_left_mm - geo.rise_right_mm),
               "perspective": persp_dome,
@@ -175,6 +181,7 @@ def measure_photo(path: str | Path, marker_mm: float, *, seed: int = 0,
         rim_thickness_mm=thick, profile_r_mm=tuple(float(v) for v in geo.profile_r_mm),
         profile_z_mm=tuple(float(v) for v in prof), profile_u_mm=tuple(float(v) for v in prof_u),
         chord_rms_mm=geo.chord_rms_mm, chord_bow_px=geo.chord_bow_mm * plane.px_per_mm,
+        elevation_deg=geo.elevation_deg,
         outline_px=out.px, geometry=geo, plane=plane,
         elapsed_s=time.perf_counter() - t0)
 
@@ -330,3 +337,12 @@ def _with_condition(m: Measurement, cond: dict) -> Measurement:
     import dataclasses
 
     return dataclasses.replace(m, condition=cond)
+
+
+def _elevation_allowance_deg(geo) -> float:
+    """Seen from an elevation e over the rim's plane, the rim face's silhouette leans out by
+    ~tan(phi) e^2 / 2 (the cone's grazing generator, second order in e); on renders up to twice
+    that: a uniform allowance of half-width tan|phi| e^2, e from the chord's curvature."""
+    e = math.radians(geo.elevation_deg)
+    half = abs(math.tan(math.radians(min(abs(geo.phi_deg), 85.0)))) * e * e
+    return math.degrees(half) / math.sqrt(3.0)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from moldgen.measure import MeasureError
+
 #: Two views differ (the actuator has left the axisymmetric dome) when phi or the dome height
 #: differ by more than this many standard uncertainties of their difference (95 %).
 VIEWS_K = 2.0
@@ -30,10 +32,17 @@ class Prediction:
     dome_height_mm: float
     rms_mm: float            # against the measured profile, over the radii both cover
     points: int
+    #: the FE section's edge-on silhouette measured as a photo is (``silhouette``): phi and
+    #: the visible face's rise as the photo defines them -- the like-for-like comparison
+    phi_silhouette_deg: float = math.nan
+    rise_silhouette_mm: float = math.nan
 
     def to_dict(self) -> dict:
         return {"condition": self.condition, "face": self.face, "phi_deg": self.phi_deg,
-                "dome_height_mm": self.dome_height_mm, "profile_rms_mm": self.rms_mm,
+                "phi_silhouette_deg": self.phi_silhouette_deg,
+                "dome_height_mm": self.dome_height_mm,
+                "visible_face_rise_mm": self.rise_silhouette_mm,
+                "profile_rms_mm": self.rms_mm,
                 "compared_points": self.points,
                 "profile": {"r_mm": [float(v) for v in self.r_mm],
                             "z_mm": [float(v) for v in self.z_mm]}}
@@ -52,7 +61,6 @@ def face_profile(sim, step, face: str) -> tuple[np.ndarray, np.ndarray]:
 
 def predict(spec, measurement, *, material=None, h: float = 1.5) -> Prediction:
     """The FE's profile of the photo's convex face at its condition, and the RMS distance."""
-    from moldgen.measure import MeasureError
     from moldgen.simulate.cache import simulate
 
     cond = measurement.condition
@@ -70,6 +78,11 @@ def predict(spec, measurement, *, material=None, h: float = 1.5) -> Prediction:
         raise MeasureError(f"{measurement.photo}: the design's FE stops before {key} "
                            f"{value:g} ({sim.stopped})")
     r, z = face_profile(sim, st, measurement.convex_face)
+    try:
+        sil = silhouette_geometry(st.outline[0])
+        phi_sil, rise_sil = sil.phi_deg, sil.dome_height_mm
+    except MeasureError:
+        phi_sil = rise_sil = math.nan
     rm, zm = np.asarray(measurement.profile_r_mm), np.asarray(measurement.profile_z_mm)
     rmax = min(rm[-1], r[-1])
     sel = rm <= rmax + 1e-9
@@ -77,7 +90,54 @@ def predict(spec, measurement, *, material=None, h: float = 1.5) -> Prediction:
     rms = float(np.sqrt(np.mean((zp - zm[sel]) ** 2))) if sel.any() else math.nan
     return Prediction(condition=dict(cond), face=measurement.convex_face, r_mm=r, z_mm=z,
                       phi_deg=float(st.phi_deg), dome_height_mm=float(st.dome_height_mm),
-                      rms_mm=rms, points=int(sel.sum()))
+                      rms_mm=rms, points=int(sel.sum()), phi_silhouette_deg=phi_sil,
+                      rise_silhouette_mm=rise_sil)
+
+
+#: Sampling of the FE's silhouette, mm.
+SILHOUETTE_STEP_MM = 0.02
+
+
+def silhouette_outline(loop, step: float = SILHOUETTE_STEP_MM) -> np.ndarray:
+    """The orthographic edge-on silhouette of the solid of revolution of an FE outline loop
+    ((r...), (z...)): at each x, from the lowest to the highest z of the section at r >= |x|.
+    A closed polygon (x, z), counter-clockwise."""
+    r, z = (np.asarray(v, dtype=float) for v in loop)
+    # densify the loop so the envelopes see every edge
+    pr, pz = [], []
+    for i in range(len(r)):
+        j = (i + 1) % len(r)
+        n = max(1, int(math.ceil(math.hypot(r[j] - r[i], z[j] - z[i]) / (step / 2))))
+        t = np.arange(n) / n
+        pr.append(r[i] + t * (r[j] - r[i]))
+        pz.append(z[i] + t * (z[j] - z[i]))
+    pr, pz = np.concatenate(pr), np.concatenate(pz)
+    o = np.argsort(-pr)
+    rs, up, lo = pr[o], np.maximum.accumulate(pz[o]), np.minimum.accumulate(pz[o])
+    xs = np.arange(0.0, rs[0], step)
+    k = np.searchsorted(-rs, -xs, side="right") - 1       # last point with r >= x
+    zu, zl = up[k], lo[k]
+    right = np.r_[np.c_[xs, zl], [[rs[0], lo[-1] if False else zl[-1]]],
+                  [[rs[0], zu[-1]]], np.c_[xs[::-1], zu[::-1]]]
+    left = right[::-1].copy()
+    left[:, 0] *= -1
+    full = np.r_[right, left[1:-1]]
+    # counter-clockwise: lower boundary left to right, upper right to left
+    a = full[np.argsort(np.arctan2(full[:, 1] - full[:, 1].mean(), full[:, 0]))]
+    del a
+    lower = np.r_[np.c_[-xs[::-1], zl[::-1]], np.c_[xs[1:], zl[1:]]]
+    upper = np.r_[np.c_[xs[::-1], zu[::-1]], np.c_[-xs[1:], zu[1:]]]
+    return np.r_[lower, [[rs[0], zl[-1]]], [[rs[0], zu[-1]]], upper,
+                 [[-rs[0], zu[-1]]], [[-rs[0], zl[-1]]]]
+
+
+def silhouette_geometry(loop):
+    """moldgen.measure.fit on the FE's own silhouette (what a perfect photo would show)."""
+    from moldgen.measure.fit import fit_outline
+
+    poly = silhouette_outline(loop)
+    # the photo's contour runs clockwise in the plane (image y down, plane y up): match it
+    return fit_outline(poly[::-1], 1.0 / SILHOUETTE_STEP_MM, "the design's FE silhouette")
 
 
 @dataclass(frozen=True)

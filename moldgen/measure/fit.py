@@ -47,6 +47,9 @@ CORNER_TURN_DEG = 6.0
 #: its layers, so the line through a short stretch next to the corner is the corner's).
 CORNER_BLUR_MM = 0.3
 CORNER_BLUR_PX = 4.0
+#: A rim face whose outline keeps within this of one line (or 4x the fit's residual) is
+#: straight: one line through its middle gives both corners.
+STRAIGHT_RIM_MM = 0.03
 #: Profile samples (r / R from 0 to 1).
 PROFILE_POINTS = 21
 
@@ -58,6 +61,7 @@ class Rim:
     chord_corner: tuple[float, float]   # (u, w) mm
     face_corner: tuple[float, float]
     points: int
+    straight: bool = True     # one line through the rim face's middle (else two short ones)
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,8 @@ class Geometry:
     rise_sigma_mm: float
     chord_rms_mm: float
     chord_bow_mm: float       # RMS off a line of the chord's middle half (its straightness)
+    elevation_deg: float      # the camera's elevation over the rim's plane, from the chord's
+                              # curvature (the rim circle's ellipse), unsigned
     profile_r_mm: np.ndarray  # PROFILE_POINTS radii
     profile_left_mm: np.ndarray
     profile_right_mm: np.ndarray
@@ -137,6 +143,12 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
         raise MeasureError(f"{source}: the outline's chord is too short to fit")
     cc, dd, res = line_fit(run)
     chord_rms = float(np.sqrt(np.mean(res ** 2)))
+    # the chord's curvature: seen from a height e over the rim's plane, the rim's circle of
+    # radius a projects to an ellipse whose lower (or upper) arc is the chord, with
+    # w ~ -a sin(e) (1 - u^2 / (2 a^2)): its u^2 coefficient is sin(e) / (2 a)
+    tu, tw = (run - cc) @ dd, (run - cc) @ np.array([-dd[1], dd[0]])
+    kappa = float(np.polyfit(tu, tw, 2)[0])
+    half_chord = 0.5 * float(np.ptp(tu)) / (1 - 2 * 0.15)
     if dd[0] < 0:
         dd = -dd
     nn = np.array([-dd[1], dd[0]])
@@ -157,6 +169,7 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
     left, right = rims
     if left.face_corner[0] > right.face_corner[0]:
         left, right = right, left
+    a_chord = 0.5 * abs(right.chord_corner[0] - left.chord_corner[0]) or half_chord
     # dome: apex of the face (a parabola through its top) above the face corners' line
     fl, fr = np.array(left.face_corner), np.array(right.face_corner)
     fu = uw[face_idx]
@@ -204,6 +217,7 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
     return Geometry(convex_face="top" if sign > 0 else "bottom", sign=sign, left=left,
                     right=right, rise_left_mm=float(rise_l), rise_right_mm=float(rise_r),
                     rise_sigma_mm=rise_sig, chord_rms_mm=chord_rms, chord_bow_mm=rms[k],
+                    elevation_deg=math.degrees(math.asin(min(1.0, abs(2 * kappa * a_chord)))),
                     profile_r_mm=rg,
                     profile_left_mm=pl, profile_right_mm=pr, origin=cc, u_axis=dd,
                     w_axis=nn, face_uw=face)
@@ -262,6 +276,16 @@ def _rim(uw, walk, px_per_mm, source):
         return cen, dd, float(np.sqrt(np.mean(res ** 2))), int(sel.sum()), res
     cb, db, rms_b, nb, res_b = window(c1 + mc, c1 + mc + Lw)
     ct, dt, rms_t, nt, res_t = window(c2 - mc - Lw, c2 - mc)
+    # a straight rim face (a plate's): one line through its middle serves both corners -- it
+    # keeps clear of the chord's ends, which a camera above or below the rim's plane bends
+    # into the ellipse of the rim's circle
+    cm, dm, rms_m, nm, res_m = window(c1 + mc + 0.2 * (L - 2 * mc), c2 - mc - 0.2 * (L - 2 * mc))
+    span = (sg > c1 + mc) & (sg < c2 - mc)
+    dev = np.abs((np.c_[gx[span], gy[span]] - cm) @ nrm_of(dm))
+    straight = bool(np.max(dev) <= max(4.0 * rms_m, STRAIGHT_RIM_MM))
+    if straight:
+        cb, db, rms_b, nb, res_b = cm, dm, rms_m, nm, res_m
+        ct, dt, rms_t, nt, res_t = cm, dm, rms_m, nm, res_m
     # the chord corner: line B against the chord (w = 0)
     tb = -cb[1] / db[1] if abs(db[1]) > 1e-9 else 0.0
     chord_corner = cb + tb * db
@@ -294,9 +318,18 @@ def _rim(uw, walk, px_per_mm, source):
         return math.hypot(stat, tilt, rms) / max(abs(sin_angle), 0.2)
     sin_b = db[1]                                   # line B against the chord (u axis)
     sin_t = 1.0                                     # the face meets the rim at ~90 deg
-    sb = corner_sigma(rms_b, nb, res_b, mc + Lw / 2, sin_b)
-    st = corner_sigma(rms_t, nt, res_t, mc + Lw / 2, sin_t)
-    sig = math.hypot(sb, st) / max(np.linalg.norm(v), 1e-9)
+    if straight:        # the direction of one line: its slope's error (+ its residual as a tilt)
+        tt = (np.c_[gx[span], gy[span]] - cm) @ dm
+        tau = correlation_length(res_m)
+        Lm = float(np.ptp((np.c_[gx[(sg > c1 + mc + 0.2 * (L - 2 * mc)) & (sg < c2 - mc - 0.2 * (L - 2 * mc))], gy[(sg > c1 + mc + 0.2 * (L - 2 * mc)) & (sg < c2 - mc - 0.2 * (L - 2 * mc))]] - cm) @ dm))
+        sig = math.hypot(rms_m * math.sqrt(12 * tau / max(nm, 1)) / max(Lm, 1e-9),
+                         2 * rms_m / (math.sqrt(3.0) * max(Lm, 1e-9)))
+        del tt
+    else:
+        sb = corner_sigma(rms_b, nb, res_b, mc + Lw / 2, sin_b)
+        st = corner_sigma(rms_t, nt, res_t, mc + Lw / 2, sin_t)
+        sig = math.hypot(sb, st) / max(np.linalg.norm(v), 1e-9)
     return Rim(phi_lean_deg=lean, sigma_deg=math.degrees(sig),
                chord_corner=(float(chord_corner[0]), float(chord_corner[1])),
-               face_corner=(float(face_corner[0]), float(face_corner[1])), points=nb + nt)
+               face_corner=(float(face_corner[0]), float(face_corner[1])), points=nb + nt,
+               straight=straight)
