@@ -9,18 +9,18 @@ diametral sections at many azimuths (each a filled polygon), which is its silhou
 marker (ArUco 4x4_50, cells from OpenCV's dictionary) lies in the plane y = 0 beside it on a
 white card. Radial distortion k1 (OpenCV's convention: on image coordinates normalised by the
 focal length) is applied to every projected vertex (edges densified), then the picture is
-drawn 4x supersampled (anti-aliased), blurred, noised and JPEG-encoded (Pillow).
+drawn 4-8x supersampled (Pillow's polygon fill, anti-aliased; 56 samples per mm: 4x at 7 px/mm leaves a slope error of ~0.4 deg on a short edge
+at a slope of 1:3 to the pixel grid, where the coverage steps beat with the edge), blurred,
+noised and JPEG-encoded (OpenCV's encoder).
 """
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-SS = 4
 
 
 # --- bodies -------------------------------------------------------------------------------
@@ -194,6 +194,9 @@ def render(scene: Scene, cam: Camera, *, blur=1.0, noise=3.0, quality=90, seed=0
     x1, y1 = np.ceil(allp.max(axis=0)).astype(int) + 8
     if x0 < 0 or y0 < 0 or x1 >= cam.width or y1 >= cam.height:
         raise ValueError("scene leaves the frame")
+    # supersampling: 8x at 7 px/mm, less where the photo is finer (the coverage steps' slope
+    # error falls with the pixel size; the canvas grows with its square)
+    SS = int(np.clip(math.ceil(56.0 / (cam.f_px / abs(cam.centre[1]))), 4, 8))
     W, H = (x1 - x0) * SS, (y1 - y0) * SS
     canvas = Image.new("L", (W, H), int(round(scene.card_grey)))
     draw = ImageDraw.Draw(canvas)
@@ -204,7 +207,9 @@ def render(scene: Scene, cam: Camera, *, blur=1.0, noise=3.0, quality=90, seed=0
         draw.polygon(xy(p), fill=int(round(g)))
     for p in body:
         draw.polygon(xy(p), fill=int(round(scene.actuator_grey)))
-    crop = np.asarray(canvas, dtype=np.float32).reshape(H // SS, SS, W // SS, SS).mean(axis=(1, 3))
+    a = np.asarray(canvas).reshape(H, W // SS, SS).sum(axis=2, dtype=np.uint16)
+    crop = a.reshape(H // SS, SS, W // SS).sum(axis=1, dtype=np.uint32).astype(np.float32)
+    crop /= SS * SS
     img = np.full((cam.height, cam.width), scene.card_grey, dtype=np.float32)
     img[y0:y1, x0:x1] = crop
     if blur > 0:    # the card is uniform: blurring the drawn crop (and a margin) is enough
@@ -212,10 +217,11 @@ def render(scene: Scene, cam: Camera, *, blur=1.0, noise=3.0, quality=90, seed=0
         ya, yb, xa, xb = max(0, y0 - m), y1 + m, max(0, x0 - m), x1 + m
         img[ya:yb, xa:xb] = gaussian_filter(img[ya:yb, xa:xb], blur, mode="nearest")
     img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(noise)
-    out = Image.fromarray(np.clip(np.round(img), 0, 255).astype(np.uint8))
-    buf = io.BytesIO()
-    out.save(buf, format="JPEG", quality=int(quality))
-    data = buf.getvalue()
+    import cv2
+
+    ok, enc = cv2.imencode(".jpg", np.clip(np.round(img), 0, 255).astype(np.uint8),
+                           [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    data = enc.tobytes()
     if path is not None:
         with open(path, "wb") as fh:
             fh.write(data)

@@ -55,15 +55,15 @@ def _check_cases(cases) -> dict:
 
 
 def test_random_renders_phi_dome_and_coverage(tmp_path):
-    """6 random renders (phi 5-72 deg either way, 2000-4000 px, yaw and pitch up to 8 deg,
+    """8 random renders (phi 5-72 deg either way, 2000-4000 px, yaw and pitch up to 8 deg,
     k1 down to -0.04, blur 0.8-2 px, noise 2-6, JPEG 75-95): phi within 1.5 deg, the dome
     height within 0.5 mm, the convex face right, and the stated 95 % interval holds the truth
-    in at least 5 of them (the 100-render version is slow)."""
-    r = _check_cases(_render_cases(26, 6, tmp_path))
+    in at least 7 of them (the 100-render version is slow)."""
+    r = _check_cases(_render_cases(26, 8, tmp_path))
     assert np.all(np.abs(r["err"]) <= 1.5), r["err"]
     assert np.all(np.abs(r["dome"]) <= 0.5), r["dome"]
     assert r["faces"].all()
-    assert r["covered"].sum() >= 5, (r["err"], r["covered"])
+    assert r["covered"].sum() >= 7, (r["err"], r["covered"])
 
 
 @pytest.mark.slow
@@ -111,7 +111,7 @@ def test_two_views_taco_and_dome(tmp_path):
     """A disk bent into a cylinder (slope 30 deg at the rim along x, straight along y) seen a
     quarter turn apart is non-axisymmetric; two quarter-turn views of one cap are not."""
     R, t = 30.0, 8.0
-    cam, mx = mr.framed_camera(R, t, yaw=3.0, pitch=-2.0)
+    cam, mx = mr.framed_camera(R, t, width=2000, yaw=3.0, pitch=-2.0)
     kappa = math.radians(30.0) / R
     paths = []
     for view in (0.0, 90.0):
@@ -143,7 +143,7 @@ def photos(tmp_path_factory):
     """Three good photos (phi 20, 35, 50 deg) and the bad ones."""
     d = tmp_path_factory.mktemp("photos")
     R0, t = 28.0, 7.0
-    cam, mx = mr.framed_camera(R0, t, width=2400, yaw=2.0, pitch=1.0, k1=-0.02)
+    cam, mx = mr.framed_camera(R0, t, width=2000, yaw=2.0, pitch=1.0, k1=-0.02)
     truths = {}
     for i, phi in enumerate((20.0, 35.0, 50.0)):
         sec = mr.cap_section(phi, R0, t)
@@ -223,7 +223,7 @@ def test_design_profile_rms_and_overlay(tmp_path, monkeypatch):
     sim = simulate(spec, pressures=[14.0], h=1.5)
     st = sim.steps[-1]
     sec = mr.fe_section(st.outline[0])
-    cam, mx = mr.framed_camera(spec.R, 10.0, width=3000, yaw=2.0)
+    cam, mx = mr.framed_camera(spec.R, 10.0, width=2400, yaw=2.0)
     sc = mr.Scene(body=mr.axisymmetric(sec), rings=mr.rings_of(sec), marker_at=(mx, 0.0),
                   )
     photo = tmp_path / "fe.jpg"

@@ -47,6 +47,9 @@ CORNER_TURN_DEG = 6.0
 #: its layers, so the line through a short stretch next to the corner is the corner's).
 CORNER_BLUR_MM = 0.3
 CORNER_BLUR_PX = 4.0
+#: The largest blur (standard deviation, px) the corner margins allow for: the photo's blur
+#: up to 2 px and the 1 px smoothing of the outline locator, in quadrature.
+BLUR_MAX_PX = 2.25
 #: A rim face whose outline keeps within this of one line (or 4x the fit's residual) is
 #: straight: one line through its middle gives both corners.
 STRAIGHT_RIM_MM = 0.03
@@ -280,7 +283,15 @@ def _rim(uw, walk, px_per_mm, source):
     # keeps clear of the chord's ends, which a camera above or below the rim's plane bends
     # into the ellipse of the rim's circle
     cm, dm, rms_m, nm, res_m = window(c1 + mc + 0.2 * (L - 2 * mc), c2 - mc - 0.2 * (L - 2 * mc))
-    span = (sg > c1 + mc) & (sg < c2 - mc)
+    # is it straight? judged clear of the corners' blur, which bends the outline as far along
+    # each edge as the other edge is within two blur widths: 2 sigma / sin(angle between the
+    # edges) -- far, where a rim leaning ~70 deg meets the chord at ~20 deg
+    chord_angle = math.radians(max(90.0 - abs(math.degrees(math.atan2(dm[0], dm[1]))), 10.0))
+    m1 = max(mc, 2.0 * BLUR_MAX_PX / px_per_mm / math.sin(chord_angle))
+    m2 = max(mc, 2.0 * BLUR_MAX_PX / px_per_mm)
+    span = (sg > c1 + m1) & (sg < c2 - m2)
+    if span.sum() < 8:
+        span = (sg > c1 + mc) & (sg < c2 - mc)
     dev = np.abs((np.c_[gx[span], gy[span]] - cm) @ nrm_of(dm))
     straight = bool(np.max(dev) <= max(4.0 * rms_m, STRAIGHT_RIM_MM))
     if straight:

@@ -46,12 +46,13 @@ def smoothed(img: np.ndarray, sigma: float = 1.0) -> np.ndarray:
 
 
 def subpixel_edges(img: np.ndarray, pts: np.ndarray, normals: np.ndarray, half: float = 6.0,
-                   step: float = 0.25) -> np.ndarray:
+                   step: float = 0.25, level: float | None = None) -> np.ndarray:
     """Signed offsets along ``normals`` (unit, (n, 2) in x, y) from ``pts`` (n, 2) to the grey
     level half-way between the two sides of an edge, by linear interpolation of the profile
     sampled every ``step`` px over +-``half`` px (the level of each profile from its own ends,
-    so a slow illumination gradient does not bias it). NaN where the profile does not cross
-    its level once near the middle."""
+    so a slow illumination gradient does not bias it, unless ``level`` is given: near a
+    shallow corner a profile's far end reaches the other edge). NaN where the profile does
+    not cross its level near the middle."""
     from scipy.ndimage import map_coordinates
 
     s = np.arange(-half, half + step / 2, step)
@@ -60,8 +61,8 @@ def subpixel_edges(img: np.ndarray, pts: np.ndarray, normals: np.ndarray, half: 
     v = map_coordinates(img, [Y.ravel(), X.ravel()], order=1, mode="nearest").reshape(X.shape)
     k = max(2, int(round(1.0 / step)))
     lo, hi = v[:, :k].mean(axis=1), v[:, -k:].mean(axis=1)
-    level = 0.5 * (lo + hi)
-    d = v - level[:, None]
+    lev = 0.5 * (lo + hi) if level is None else np.full(len(pts), float(level))
+    d = v - lev[:, None]
     sgn = np.sign(d)
     cross = (sgn[:, :-1] * sgn[:, 1:]) <= 0
     cross &= (sgn[:, :-1] != 0) | (sgn[:, 1:] != 0)

@@ -84,8 +84,8 @@ def find_outline(grey_s: np.ndarray, plane: Plane, source: str = "photo",
     tan = np.roll(sm, -2, axis=0) - np.roll(sm, 2, axis=0)
     tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-12)
     nor = np.c_[-tan[:, 1], tan[:, 0]]
-    half = float(np.clip(3.5 * blur_hint_px + 2.0, 5.0, 10.0))
-    off = subpixel_edges(grey_s, sm, nor, half=half)
+    half = float(np.clip(3.0 * blur_hint_px + 1.0, 5.0, 8.0))
+    off = subpixel_edges(grey_s, sm, nor, half=half, level=level)
     ok = np.isfinite(off) & (np.abs(off) < half - 1.0)
     if ok.sum() < 0.8 * len(off):
         raise MeasureError(f"{source}: no clean actuator outline found (the edge could not be "
