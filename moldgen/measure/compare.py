@@ -117,14 +117,6 @@ def silhouette_outline(loop, step: float = SILHOUETTE_STEP_MM) -> np.ndarray:
     xs = np.arange(0.0, rs[0], step)
     k = np.searchsorted(-rs, -xs, side="right") - 1       # last point with r >= x
     zu, zl = up[k], lo[k]
-    right = np.r_[np.c_[xs, zl], [[rs[0], lo[-1] if False else zl[-1]]],
-                  [[rs[0], zu[-1]]], np.c_[xs[::-1], zu[::-1]]]
-    left = right[::-1].copy()
-    left[:, 0] *= -1
-    full = np.r_[right, left[1:-1]]
-    # counter-clockwise: lower boundary left to right, upper right to left
-    a = full[np.argsort(np.arctan2(full[:, 1] - full[:, 1].mean(), full[:, 0]))]
-    del a
     lower = np.r_[np.c_[-xs[::-1], zl[::-1]], np.c_[xs[1:], zl[1:]]]
     upper = np.r_[np.c_[xs[::-1], zu[::-1]], np.c_[-xs[1:], zu[1:]]]
     return np.r_[lower, [[rs[0], zl[-1]]], [[rs[0], zu[-1]]], upper,
