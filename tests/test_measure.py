@@ -135,6 +135,7 @@ def test_two_views_taco_and_dome(tmp_path):
     assert taco["axisymmetric"] is False and "non-axisymmetric" in taco["verdict"]
     assert dome["axisymmetric"] is True
     assert abs(dome["phi_difference_deg"]) <= 2 * dome["phi_difference_u_deg"]
+    assert dome["profile_difference_u"] <= 2.0 < taco["profile_difference_u"]
 
 
 # --- bad input -------------------------------------------------------------------------------

@@ -142,16 +142,20 @@ class ViewCheck:
     faces: tuple[str, str]
     axisymmetric: bool
     reason: str
+    profile_u: float | None = None     # RMS profile difference / its uncertainty
 
     def to_dict(self) -> dict:
         return {"photos": list(self.photos), "phi_difference_deg": self.d_phi_deg,
                 "phi_difference_u_deg": self.u_phi_deg, "dome_difference_mm": self.d_dome_mm,
                 "dome_difference_u_mm": self.u_dome_mm, "convex_faces": list(self.faces),
+                "profile_difference_u": self.profile_u,
                 "axisymmetric": self.axisymmetric, "verdict": self.reason}
 
 
 def compare_views(a, b) -> ViewCheck:
-    """Two views 90 deg apart at one condition: the same dome, or not axisymmetric."""
+    """Two views 90 deg apart at one condition: the same dome, or not axisymmetric (phi, the
+    dome height or the profile differ by more than VIEWS_K standard uncertainties of their
+    difference, the convex faces differ, or a chord is not straight)."""
     dphi, uphi = a.phi_deg - b.phi_deg, math.hypot(a.phi_u_deg, b.phi_u_deg)
     dh, uh = a.dome_height_mm - b.dome_height_mm, math.hypot(a.dome_u_mm, b.dome_u_mm)
     why = []
@@ -165,13 +169,33 @@ def compare_views(a, b) -> ViewCheck:
         why.append(f"phi differs by {dphi:+.2f} deg (95 % +-{VIEWS_K * uphi:.2f})")
     if abs(dh) > VIEWS_K * uh:
         why.append(f"the dome height differs by {dh:+.2f} mm (95 % +-{VIEWS_K * uh:.2f})")
+    prof = profile_difference(a, b)
+    if prof is not None and prof > VIEWS_K:
+        why.append(f"the profiles differ by {prof:.1f} standard uncertainties (RMS over r)")
     sym = not why
     reason = ("axisymmetric: the two views agree within their uncertainties" if sym else
               "non-axisymmetric: " + "; ".join(why) + " -- the actuator has left the "
               "axisymmetric dome (a cylindrical 'taco' fold?)")
     return ViewCheck(photos=(a.photo, b.photo), d_phi_deg=dphi, u_phi_deg=uphi, d_dome_mm=dh,
                      u_dome_mm=uh, faces=(a.convex_face, b.convex_face), axisymmetric=sym,
-                     reason=reason)
+                     reason=reason, profile_u=prof)
+
+
+def profile_difference(a, b) -> float | None:
+    """RMS over r of the two profiles' difference in units of its standard uncertainty (each
+    point's own, with the dome heights' as a floor: the whole profile hangs on the corners);
+    None where the profiles do not share radii."""
+    ra, rb = np.asarray(a.profile_r_mm), np.asarray(b.profile_r_mm)
+    rmax = min(ra[-1], rb[-1])
+    if rmax <= 0:
+        return None
+    r = np.linspace(0.0, rmax, len(ra))[:-1]          # the corner itself is 0 in both
+    za = np.interp(r, ra, a.profile_z_mm)
+    zb = np.interp(r, rb, b.profile_z_mm)
+    ua = np.interp(r, ra, a.profile_u_mm)
+    ub = np.interp(r, rb, b.profile_u_mm)
+    u = np.sqrt(ua ** 2 + ub ** 2 + a.dome_u_mm ** 2 + b.dome_u_mm ** 2)
+    return float(np.sqrt(np.mean(((za - zb) / u) ** 2)))
 
 
 def overlay_png(measurement, prediction: Prediction | None = None) -> bytes:
