@@ -53,6 +53,9 @@ BLUR_MAX_PX = 2.25
 #: A rim face whose outline keeps within this of one line (or 4x the fit's residual) is
 #: straight: one line through its middle gives both corners.
 STRAIGHT_RIM_MM = 0.03
+#: Mean of 1 - sqrt(1 - x^2) over the chord run's middle (|x| < 0.7): where the fitted line
+#: sits below the ellipse's centre, as a fraction of its semi-minor axis
+CHORD_ARC_MEAN = 0.089
 #: Profile samples (r / R from 0 to 1).
 PROFILE_POINTS = 21
 
@@ -168,7 +171,15 @@ def fit_outline(pts: np.ndarray, px_per_mm: float, source: str = "photo") -> Geo
         pos = int(np.clip(end_pos - outward * back, 0, len(chord_idx) - 1))
         to_end = pos if outward < 0 else len(chord_idx) - 1 - pos
         walk = (chord_idx[pos] + outward * np.arange(to_end + len(face_idx) // 2)) % n
-        rims.append(_rim(uw, walk, px_per_mm, source))
+        rims.append((walk, _rim(uw, walk, px_per_mm, source)))
+    # seen from above or below the rim's plane the chord is the lower (upper) arc of the rim
+    # circle's ellipse, whose side points -- the corners -- stand a sin(e) above the line
+    # fitted through its middle (at ~a sin(e) (1 - 0.03) below the centre): once e is known
+    # from the chord's curvature, the corners are taken at that level
+    a0 = 0.5 * abs(rims[1][1].chord_corner[0] - rims[0][1].chord_corner[0]) or half_chord
+    level = abs(2 * kappa * a0) * a0 * (1.0 - CHORD_ARC_MEAN)
+    rims = [_rim(uw, wk, px_per_mm, source, corner_level=level) if level > 0.05 / px_per_mm
+            else r for wk, r in rims]
     left, right = rims
     if left.face_corner[0] > right.face_corner[0]:
         left, right = right, left
@@ -236,7 +247,7 @@ def _peaks(y: np.ndarray, height: float, distance: int) -> np.ndarray:
     return np.array(sorted(keep), dtype=int)
 
 
-def _rim(uw, walk, px_per_mm, source):
+def _rim(uw, walk, px_per_mm, source, corner_level: float = 0.0):
     p = uw[walk]
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(seg)]
@@ -297,8 +308,9 @@ def _rim(uw, walk, px_per_mm, source):
     if straight:
         cb, db, rms_b, nb, res_b = cm, dm, rms_m, nm, res_m
         ct, dt, rms_t, nt, res_t = cm, dm, rms_m, nm, res_m
-    # the chord corner: line B against the chord (w = 0)
-    tb = -cb[1] / db[1] if abs(db[1]) > 1e-9 else 0.0
+    # the chord corner: line B against the level of the rim circle's side points -- the chord
+    # line itself when the view is edge-on, the chord's ellipse's centre above it otherwise
+    tb = (corner_level - cb[1]) / db[1] if abs(db[1]) > 1e-9 else 0.0
     chord_corner = cb + tb * db
     # the face corner: the face's first millimetres past the corner's blur (a parabola in arc
     # length, which a curved face needs), extrapolated back to line T
