@@ -159,8 +159,11 @@ def photos(tmp_path_factory):
     small = dict(base, marker_mm=8.0, marker_at=(R0 + t + 10.0, 0.0))
     mr.render(mr.Scene(**small), cam, path=d / "small_marker.jpg")
     mr.render(mr.Scene(**dict(base, actuator_grey=200.0)), cam, path=d / "no_outline.jpg")
+    mr.render(mr.Scene(**dict(base, actuator_grey=225.0, card_grey=60.0)), cam, seed=5,
+              path=d / "light_on_dark.jpg")
     (d / "not_an_image.jpg").write_text("this is not a JPEG\n")
     (d / "photos.csv").write_text("photo,pressure_kpa\np0.jpg,4\np1.jpg,8\np2.jpg,12\n")
+    (d / "volumes.csv").write_text("photo,input_volume_ml\np0.jpg,2\np1.jpg,5\np2.jpg,9\n")
     return d, truths, cam
 
 
@@ -210,6 +213,24 @@ def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
         row = next(p for p in j["photos"] if p["photo"].endswith(name))
         assert phi_csv == pytest.approx(row["phi_deg"], abs=1e-9)
         assert phi_csv == pytest.approx(truth, abs=1.5)
+
+
+def test_volume_conditions_and_a_light_actuator_on_a_dark_card(photos, tmp_path):
+    """photo,input_volume_ml conditions give a volume-controlled CSV; a light actuator on a
+    dark card is measured as a dark one on a light card (phi 30 deg within 1.5)."""
+    from moldgen.calibrate_actuator import read_csv
+
+    d, truths, _ = photos
+    out = tmp_path / "v" / "measured.csv"
+    res = CliRunner().invoke(main, ["measure", *(str(d / n) for n in truths), "--marker-mm",
+                                    "30", "--conditions", str(d / "volumes.csv"), "--out",
+                                    str(out)])
+    assert res.exit_code == 0, res.output
+    data = read_csv(out)
+    assert data.control == "volume" and data.input_volume_ml == (2.0, 5.0, 9.0)
+    assert data.observed == ("phi_deg",)
+    m = measure_photo(d / "light_on_dark.jpg", MARKER)
+    assert m.phi_deg == pytest.approx(30.0, abs=1.5) and m.convex_face == "top"
 
 
 # --- the design's prediction ------------------------------------------------------------------
