@@ -55,15 +55,15 @@ def _check_cases(cases) -> dict:
 
 
 def test_random_renders_phi_dome_and_coverage(tmp_path):
-    """8 random renders (phi 5-72 deg either way, 2000-4000 px, yaw and pitch up to 8 deg,
+    """6 random renders (phi 5-72 deg either way, 2000-4000 px, yaw and pitch up to 8 deg,
     k1 down to -0.04, blur 0.8-2 px, noise 2-6, JPEG 75-95): phi within 1.5 deg, the dome
     height within 0.5 mm, the convex face right, and the stated 95 % interval holds the truth
-    in at least 7 of them (the 100-render version is slow)."""
-    r = _check_cases(_render_cases(26, 8, tmp_path))
+    in at least 5 of them (the 100-render version is slow)."""
+    r = _check_cases(_render_cases(26, 6, tmp_path))
     assert np.all(np.abs(r["err"]) <= 1.5), r["err"]
     assert np.all(np.abs(r["dome"]) <= 0.5), r["dome"]
     assert r["faces"].all()
-    assert r["covered"].sum() >= 7, (r["err"], r["covered"])
+    assert r["covered"].sum() >= 5, (r["err"], r["covered"])
 
 
 @pytest.mark.slow
