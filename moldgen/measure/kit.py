@@ -43,8 +43,9 @@ def measure_section_markdown() -> str:
         "1. Print the kit's `photo-sheet.pdf` at 100 % (no \"fit to page\"); check the 50 mm "
         "bar with a ruler, and measure the marker's side: that number is `--marker-mm`.",
         "2. Cut out the card along the dashed line and stand it in the stand's card slot, "
-        "printed face forward against the slot's front wall: the marker is then in the plane "
-        "of the actuator's axis, beside it.",
+        "printed face forward against the slot's front wall, upright (its text reads the "
+        "right way up: the marker's top tells which face of the actuator is its top): the "
+        "marker is then in the plane of the actuator's axis, beside it.",
         "3. Clamp the actuator's tab in one of the stand's forks, tube out behind; the "
         "actuator's faces horizontal, the tab pointing away from the camera.",
         "4. Contrast: pigmented silicone on a light card behind it, or a light actuator on a "
