@@ -279,21 +279,26 @@ def _rim(uw, walk, px_per_mm, source, corner_level: float = 0.0):
     if L - 2 * mc < 2 * 0.4:
         raise MeasureError(f"{source}: the rim face is too short in the photo to fit "
                            f"({L:.1f} mm between its corners)")
-    nrm_of = lambda dd: np.array([-dd[1], dd[0]])      # noqa: E731
+    def normal(dd):
+        return np.array([-dd[1], dd[0]])
 
     def window(lo, hi):
+        """Line through the outline between arc lengths lo and hi: centre, direction (w up),
+        residual RMS, points, residuals, length."""
         sel = (sg > lo) & (sg < hi)
         q = np.c_[gx[sel], gy[sel]]
         cen, dd, res = line_fit(q)
         if dd[1] < 0:
             dd = -dd
-        return cen, dd, float(np.sqrt(np.mean(res ** 2))), int(sel.sum()), res
-    cb, db, rms_b, nb, res_b = window(c1 + mc, c1 + mc + Lw)
-    ct, dt, rms_t, nt, res_t = window(c2 - mc - Lw, c2 - mc)
+        length = float(np.ptp((q - cen) @ dd))
+        return cen, dd, float(np.sqrt(np.mean(res ** 2))), int(sel.sum()), res, length
+    cb, db, rms_b, nb, res_b, _ = window(c1 + mc, c1 + mc + Lw)
+    ct, dt, rms_t, nt, res_t, _ = window(c2 - mc - Lw, c2 - mc)
     # a straight rim face (a plate's): one line through its middle serves both corners -- it
     # keeps clear of the chord's ends, which a camera above or below the rim's plane bends
     # into the ellipse of the rim's circle
-    cm, dm, rms_m, nm, res_m = window(c1 + mc + 0.2 * (L - 2 * mc), c2 - mc - 0.2 * (L - 2 * mc))
+    cm, dm, rms_m, nm, res_m, Lm = window(c1 + mc + 0.2 * (L - 2 * mc),
+                                          c2 - mc - 0.2 * (L - 2 * mc))
     # is it straight? judged clear of the corners' blur, which bends the outline as far along
     # each edge as the other edge is within two blur widths: 2 sigma / sin(angle between the
     # edges) -- far, where a rim leaning ~70 deg meets the chord at ~20 deg
@@ -303,7 +308,7 @@ def _rim(uw, walk, px_per_mm, source, corner_level: float = 0.0):
     span = (sg > c1 + m1) & (sg < c2 - m2)
     if span.sum() < 8:
         span = (sg > c1 + mc) & (sg < c2 - mc)
-    dev = np.abs((np.c_[gx[span], gy[span]] - cm) @ nrm_of(dm))
+    dev = np.abs((np.c_[gx[span], gy[span]] - cm) @ normal(dm))
     straight = bool(np.max(dev) <= max(4.0 * rms_m, STRAIGHT_RIM_MM))
     if straight:
         cb, db, rms_b, nb, res_b = cm, dm, rms_m, nm, res_m
@@ -316,7 +321,7 @@ def _rim(uw, walk, px_per_mm, source, corner_level: float = 0.0):
     # length, which a curved face needs), extrapolated back to line T
     fsel = (sg > c2 + mc) & (sg < c2 + mc + 3.0)
     face_corner = np.array([np.interp(c2, sg, gx), np.interp(c2, sg, gy)])
-    nt_ = nrm_of(dt)
+    nt_ = normal(dt)
     if fsel.sum() >= 6:
         ss = sg[fsel] - c2
         q2 = np.c_[gx[fsel], gy[fsel]] - ct
@@ -339,18 +344,13 @@ def _rim(uw, walk, px_per_mm, source, corner_level: float = 0.0):
         stat = rms * math.sqrt(tau / max(n, 1) * (1 + 12 * (lever / Lw) ** 2))
         tilt = 2 * rms * lever / (math.sqrt(3.0) * Lw)
         return math.hypot(stat, tilt, rms) / max(abs(sin_angle), 0.2)
-    sin_b = db[1]                                   # line B against the chord (u axis)
-    sin_t = 1.0                                     # the face meets the rim at ~90 deg
     if straight:        # the direction of one line: its slope's error (+ its residual as a tilt)
-        tt = (np.c_[gx[span], gy[span]] - cm) @ dm
         tau = correlation_length(res_m)
-        Lm = float(np.ptp((np.c_[gx[(sg > c1 + mc + 0.2 * (L - 2 * mc)) & (sg < c2 - mc - 0.2 * (L - 2 * mc))], gy[(sg > c1 + mc + 0.2 * (L - 2 * mc)) & (sg < c2 - mc - 0.2 * (L - 2 * mc))]] - cm) @ dm))
         sig = math.hypot(rms_m * math.sqrt(12 * tau / max(nm, 1)) / max(Lm, 1e-9),
                          2 * rms_m / (math.sqrt(3.0) * max(Lm, 1e-9)))
-        del tt
-    else:
-        sb = corner_sigma(rms_b, nb, res_b, mc + Lw / 2, sin_b)
-        st = corner_sigma(rms_t, nt, res_t, mc + Lw / 2, sin_t)
+    else:               # line B meets the chord at its slope; the face meets T at ~90 deg
+        sb = corner_sigma(rms_b, nb, res_b, mc + Lw / 2, db[1])
+        st = corner_sigma(rms_t, nt, res_t, mc + Lw / 2, 1.0)
         sig = math.hypot(sb, st) / max(np.linalg.norm(v), 1e-9)
     return Rim(phi_lean_deg=lean, sigma_deg=math.degrees(sig),
                chord_corner=(float(chord_corner[0]), float(chord_corner[1])),
