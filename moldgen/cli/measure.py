@@ -69,6 +69,12 @@ def measure(photos, marker_mm, conditions, views, design, material, mesh_size, d
         raise MeasureError("--marker-mm is needed: the printed marker's side in mm")
     if not photos:
         raise MeasureError("no photo given (moldgen measure PHOTO... --marker-mm MM)")
+    if out and not conditions:
+        raise MeasureError("--out needs the photos' conditions (--conditions photos.csv): "
+                           "moldgen calibrate actuator reads phi against pressure_kpa or "
+                           "input_volume_ml")
+    if distance_mm is not None and not distance_mm > 0:
+        raise SpecError("--distance-mm", distance_mm, "a camera distance > 0 mm")
     lo, hi = C.SIM_MESH_SIZE_RANGE_MM
     if not (lo <= mesh_size <= hi):
         raise SpecError("--mesh-size", mesh_size, f"an element size in [{lo:g}, {hi:g}] mm")
