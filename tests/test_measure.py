@@ -163,12 +163,15 @@ def photos(tmp_path_factory):
               path=d / "light_on_dark.jpg")
     (d / "not_an_image.jpg").write_text("this is not a JPEG\n")
     (d / "photos.csv").write_text("photo,pressure_kpa\np0.jpg,4\np1.jpg,8\np2.jpg,12\n")
+    (d / "bad.csv").write_text("photo,pressure_kpa\nno_marker.jpg,1\nsmall_marker.jpg,2\n"
+                               "no_outline.jpg,3\nnot_an_image.jpg,4\n")
     (d / "volumes.csv").write_text("photo,input_volume_ml\np0.jpg,2\np1.jpg,5\np2.jpg,9\n")
     return d, truths, cam
 
 
-def _one_line_error(args, out: Path):
-    res = CliRunner().invoke(main, ["measure", *args, "--out", str(out / "m.csv")])
+def _one_line_error(args, out: Path, conditions: Path | None = None):
+    cond = [] if conditions is None else ["--conditions", str(conditions)]
+    res = CliRunner().invoke(main, ["measure", *args, *cond, "--out", str(out / "m.csv")])
     assert res.exit_code != 0
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("Error: "), res.output
@@ -179,21 +182,28 @@ def _one_line_error(args, out: Path):
 
 def test_bad_inputs_one_line_nothing_written(photos, tmp_path):
     d, _, _ = photos
-    line = _one_line_error([str(d / "no_marker.jpg"), "--marker-mm", "30"], tmp_path / "a")
+    bad = d / "bad.csv"
+    line = _one_line_error([str(d / "no_marker.jpg"), "--marker-mm", "30"], tmp_path / "a", bad)
     assert "no ArUco 4x4_50 marker" in line
-    line = _one_line_error([str(d / "small_marker.jpg"), "--marker-mm", "8"], tmp_path / "b")
+    line = _one_line_error([str(d / "small_marker.jpg"), "--marker-mm", "8"], tmp_path / "b",
+                           bad)
     side = float(re.search(r"is (\d+) px on a side", line).group(1))
     # the renderer's own scale: 8 mm at the camera's magnification in the axis plane
     cam = photos[2]
     expected = 8.0 * cam.f_px / (cam.centre[1] * -1.0)
     assert side == pytest.approx(expected, rel=0.05) and side < 100 and "below 100 px" in line
-    line = _one_line_error([str(d / "no_outline.jpg"), "--marker-mm", "30"], tmp_path / "c")
+    line = _one_line_error([str(d / "no_outline.jpg"), "--marker-mm", "30"], tmp_path / "c",
+                           bad)
     assert "no actuator outline" in line
-    line = _one_line_error([str(d / "not_an_image.jpg"), "--marker-mm", "30"], tmp_path / "d")
+    line = _one_line_error([str(d / "not_an_image.jpg"), "--marker-mm", "30"], tmp_path / "d",
+                           bad)
     assert "not a readable image" in line
-    line = _one_line_error([str(d / "p0.jpg"), str(d / "no_marker.jpg"), "--marker-mm", "30",
-                            "--conditions", str(d / "photos.csv")], tmp_path / "e")
+    line = _one_line_error([str(d / "p0.jpg"), str(d / "no_marker.jpg"), "--marker-mm", "30"],
+                           tmp_path / "e", d / "photos.csv")
     assert "no condition for it" in line and "no_marker.jpg" in line
+    # and --out without conditions, before any photo is read
+    line = _one_line_error([str(d / "p0.jpg"), "--marker-mm", "30"], tmp_path / "f")
+    assert "--out needs the photos' conditions" in line
 
 
 def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
