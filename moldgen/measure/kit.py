@@ -37,30 +37,11 @@ A4 = (210.0, 297.0)
 
 
 def measure_section_markdown() -> str:
-    """The casting sheet's "Measure" section (Markdown), for moldgen.casting to append."""
-    return "\n".join([
-        "## Measure (moldgen measure)", "",
-        "1. Print the kit's `photo-sheet.pdf` at 100 % (no \"fit to page\"); check the 50 mm "
-        "bar with a ruler, and measure the marker's side: that number is `--marker-mm`.",
-        "2. Cut out the card along the dashed line and stand it in the stand's card slot, "
-        "printed face forward against the slot's front wall, upright (its text reads the "
-        "right way up: the marker's top tells which face of the actuator is its top): the "
-        "marker is then in the plane of the actuator's axis, beside it.",
-        "3. Clamp the actuator's tab in one of the stand's forks, tube out behind; the "
-        "actuator's faces horizontal, the tab pointing away from the camera.",
-        "4. Contrast: pigmented silicone on a light card behind it, or a light actuator on a "
-        "dark card; no shadows on the card; the background behind the actuator plain.",
-        "5. Camera far and zoomed (at least 40 cm away, zoomed until actuator and marker fill "
-        "about half the frame): a near-orthographic view. Lens at the actuator's height, "
-        "looking straight at the marker: **edge-on** -- the rim's two sides seen as straight "
-        "edges, neither face visible. A tripod or a stack of books; focus on the actuator.",
-        "6. One photo per pressure or volume, nothing moved between photos; note each "
-        "photo's condition in `photos.csv` (`photo,pressure_kpa` or `photo,input_volume_ml`).",
-        "7. For `--views 2`: at one condition, a second photo with the tab in the other fork "
-        "(a quarter turn).",
-        "8. `moldgen measure *.jpg --marker-mm 30 --conditions photos.csv --out measured.csv "
-        "--design report.json`, then `moldgen calibrate actuator measured.csv --design "
-        "report.json`.", ""])
+    """The casting sheet's "Measure" section (Markdown): moldgen.casting holds the text, so a
+    build imports nothing of moldgen.measure."""
+    from moldgen.casting import measure_section_markdown as text
+
+    return text()
 
 
 # --- the sheet --------------------------------------------------------------------------------

@@ -290,7 +290,7 @@ def _invalid_tiers(spec, profile, out: dict[str, Any]) -> dict[str, tuple[str, .
             reasons.setdefault(tier, []).append(why)
     band = tier_advice(spec, profile, out)
     if band:
-        reasons["composite"] = band
+        reasons.setdefault("composite", []).extend(band)
     S, _, _ = cf.stack_args(spec)
     if S > 0 and S > THIN_FILM_LIMIT * spec.E_s * spec.h_s:
         reasons.setdefault("thin", []).append(
