@@ -231,7 +231,7 @@ def make_design(spec: DesignSpec, options: BuildOptions,
     if options.preview:
         from moldgen import preview
 
-        pictures = preview.preview_files(spec, lay, prediction.plate)
+        pictures = preview.preview_files(spec, lay, prediction.picture_input())
         files.update(pictures)
         extras["preview"] = dict(zip(("layout", "profile"), pictures))
     manifest = {name: export.sha256_bytes(data) for name, data in files.items()}

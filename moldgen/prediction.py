@@ -71,6 +71,30 @@ class DesignPrediction:
     def cavity_volume_ml(self) -> float | None:
         return self.headline.cavity_volume_ml if self.headline is not None else None
 
+    def profile(self) -> dict[str, Any] | None:
+        """The headline's dome profile as built: ``{"r_mm", "u_z_mm", "phi_deg"}`` of the
+        deformed bottom face at 4 mL (None without a headline)."""
+        if self.headline is None or self.as_built.run is None:
+            return None
+        step = self.as_built.run.step_at(input_volume_ml=self.headline.input_volume_ml)
+        if step is None or not step.bottom_profile:
+            return None
+        r, u = step.bottom_profile
+        return {"r_mm": list(r), "u_z_mm": list(u), "phi_deg": self.phi_deg,
+                "label": f"as built at {self.headline.label}"}
+
+    def picture_input(self) -> dict[str, Any] | None:
+        """What the dome-profile picture draws: the as-built profile, else the plate model's
+        where its reported tier is valid, else nothing (moldgen.preview)."""
+        prof = self.profile()
+        if prof is not None:
+            return prof
+        p = self.plate
+        if p.valid(p.model):
+            return {"r_mm": list(p.r_mm), "u_z_mm": list(p.u_z_mm), "phi_deg": p.phi_deg,
+                    "label": f"plate model ({p.model})"}
+        return {"r_mm": [], "u_z_mm": [], "phi_deg": None, "label": ""}
+
     @property
     def working(self):
         return self.as_built.working if self.as_built is not None else None

@@ -310,14 +310,16 @@ def line_plot_svg(series: Mapping[str, Sequence[tuple[float, float]]], xlabel: s
 def preview_files(spec, layout: Any = None, prediction: Any = None) -> dict[str, bytes]:
     """``{LAYOUT_SVG: bytes, PROFILE_SVG: bytes}``: the two pictures of one design, from the
     build's channel layout and prediction (each computed from ``spec`` when omitted)."""
-    if prediction is None:
-        from moldgen.model import predict
-        prediction = predict(spec)
+    if prediction is None:   # the design's one prediction: the moulds as built
+        from moldgen.prediction import predict
+        prediction = predict(spec).picture_input()
     r, u = _profile_arrays(prediction)
     phi = _get(prediction, "phi_deg")
-    if phi is None:
+    if phi is None and not _get(prediction, "tiers"):
         phi = _get(prediction, "phi_deg_composite")
     label = f"φ = {phi:.1f}°" if isinstance(phi, (int, float)) and math.isfinite(phi) else ""
+    if label and _get(prediction, "label"):
+        label = f"{label} ({_get(prediction, 'label')})"
     return {LAYOUT_SVG: layout_svg(spec, _layout_paths(spec, layout)).encode("utf-8"),
             PROFILE_SVG: profile_svg(r, u, spec.R, spec.R_in, label).encode("utf-8")}
 

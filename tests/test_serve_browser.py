@@ -87,7 +87,7 @@ def test_page_moves_theta_shows_cli_phi_and_downloads_the_cli_build(tmp_path):
     phi_both = _cli_phi("--rin", "0.5", "--theta", "-1.5")
     assert phi_rin != phi_both  # the slider's effect is visible at the displayed precision
     cli_out = tmp_path / "cli"
-    _cli("build", "--no-verify", "--rin", "0.5", "--theta", "-1.5", "--out", str(cli_out))
+    _cli("build", "--rin", "0.5", "--theta", "-1.5", "--out", str(cli_out))  # as serve: verified
     screenshot = os.environ.get("MOLDGEN_SERVE_SCREENSHOT")
 
     outside: list[str] = []

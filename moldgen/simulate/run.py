@@ -47,6 +47,9 @@ class Step:
     #: The deformed section's boundary, for pictures (not in to_dict): one closed polyline
     #: per loop (outer contour, then the channels), each ((r...), (z...)) in mm.
     outline: tuple = field(default=(), repr=False, compare=False)
+    #: The deformed bottom face as the dome profile (not in to_dict): ((r...), (u_z...)) in mm,
+    #: inner edge to rim, u_z above the rim's bottom corner (the dome height's definition).
+    bottom_profile: tuple = field(default=(), repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {"pressure_kpa": self.pressure_kpa, "input_volume_ml": self.input_volume_ml,
@@ -161,7 +164,9 @@ def measure(model, msh: SectionMesh, sec: Section, x: np.ndarray, pressure: floa
                 max_stretch=model.max_stretch(x),
                 strain_top=_surface_strain(X, xd, msh.top_nodes, sec.R),
                 strain_bottom=_surface_strain(X, xd, msh.bottom_nodes, sec.R),
-                outline=outline(xd, boundary_loops(msh.t) if loops is None else loops))
+                outline=outline(xd, boundary_loops(msh.t) if loops is None else loops),
+                bottom_profile=(tuple(float(v) for v in rb),
+                                tuple(float(v - zb[-1]) for v in zb)))
 
 
 def input_volume(P: float, vch: float, vch0: float) -> float:
