@@ -81,7 +81,7 @@ class DesignPrediction:
             return None
         r, u = step.bottom_profile
         return {"r_mm": list(r), "u_z_mm": list(u), "phi_deg": self.phi_deg,
-                "label": f"as built at {self.headline.label}"}
+                "label": "as built"}
 
     def picture_input(self) -> dict[str, Any] | None:
         """What the dome-profile picture draws: the as-built profile, else the plate model's

@@ -319,7 +319,7 @@ def preview_files(spec, layout: Any = None, prediction: Any = None) -> dict[str,
         phi = _get(prediction, "phi_deg_composite")
     label = f"φ = {phi:.1f}°" if isinstance(phi, (int, float)) and math.isfinite(phi) else ""
     if label and _get(prediction, "label"):
-        label = f"{label} ({_get(prediction, 'label')})"
+        label = f"{label}, {_get(prediction, 'label')}"
     return {LAYOUT_SVG: layout_svg(spec, _layout_paths(spec, layout)).encode("utf-8"),
             PROFILE_SVG: profile_svg(r, u, spec.R, spec.R_in, label).encode("utf-8")}
 
