@@ -154,7 +154,7 @@ def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
     from moldgen.simulate.cache import simulate
 
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
-                   h=h)
+                   h=h, stability=False)   # phi alone: no harmonic scan
     step = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
     return float(step.phi_deg)
 
