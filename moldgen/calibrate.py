@@ -118,7 +118,7 @@ def read_coupon_csv(path: str, gauge_mm: float, width_mm: float,
             rows = list(csv.reader(fh))
     except FileNotFoundError:
         raise CalibrationError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:  # csv.Error: a field over 128 KiB
         raise CalibrationError(f"{path}: cannot be read as a CSV text file ({exc})") from None
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:

@@ -88,7 +88,7 @@ def read_csv(path: str | Path) -> ActuatorData:
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:  # csv.Error: a field over 128 KiB
         raise SpecError(label, "", "a readable UTF-8 CSV file", str(exc)) from None
     rows = [r for r in rows if any(c.strip() for c in r)]
     if not rows:

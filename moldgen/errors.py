@@ -7,6 +7,28 @@ input without reading a traceback.
 from __future__ import annotations
 
 
+#: Longest value an error message echoes whole; longer ones are cut (a 5000-digit number, a
+#: 300-character name, a megabyte of request body are named, not printed).
+SHOWN_CHARS = 80
+
+
+def shown(value: object, limit: int = SHOWN_CHARS) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters with its full length said.
+
+    An int too long for ``repr`` (Python refuses more than 4300 digits) is described by its
+    digit count instead of raising."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 4000:
+        digits = int(value.bit_length() * 0.30103) + 1
+        return f"<integer of about {digits} digits>"
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # e.g. a nested int past the digit limit
+        text = f"<{type(value).__name__}>"
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
 class MoldgenError(Exception):
     """Base of every error moldgen raises on purpose."""
 
@@ -19,7 +41,7 @@ class SpecError(MoldgenError, ValueError):
         self.value = value
         self.allowed = allowed
         self.hint = hint
-        msg = f"{param} = {value!r} is invalid: allowed {allowed}"
+        msg = f"{param} = {shown(value)} is invalid: allowed {allowed}"
         if hint:
             msg += f"; {hint}"
         super().__init__(msg)

@@ -18,6 +18,11 @@ def format_problem(data: bytes, kind: str) -> str | None:
     return _stl_problem(data) if kind == "stl" else _3mf_problem(data)
 
 
+#: Most bytes the entries of a 3MF may inflate to, read from the ZIP directory before any is
+#: inflated (Python's zipfile never inflates an entry past its declared size). A 3MF of a
+#: whole Ultimaker plate of moulds is tens of MB; a ZIP bomb is gigabytes.
+MAX_3MF_INFLATED_BYTES = 512 << 20
+
 #: Bytes a text file may hold (no control characters but whitespace).
 _TEXT_BYTES = bytes(range(32, 256)) + b"\t\n\r\f\v"
 
@@ -71,6 +76,12 @@ def _stl_problem(data: bytes) -> str | None:
 
 def _3mf_problem(data: bytes) -> str | None:
     import zipfile
+    import zlib
+
+    # what a damaged archive raises: a bad deflate stream is zlib.error, an encrypted entry
+    # RuntimeError, a bad header struct.error (a ValueError) or BadZipFile
+    _ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, ValueError,
+                   NotImplementedError, RuntimeError, zlib.error, MemoryError)
 
     if not data.startswith(b"PK"):
         txt = text(data)
@@ -81,8 +92,12 @@ def _3mf_problem(data: bytes) -> str | None:
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as z:
             names = z.namelist()
+            inflated = sum(i.file_size for i in z.infolist())
+            if inflated > MAX_3MF_INFLATED_BYTES:  # before inflating anything (a ZIP bomb)
+                return (f"is a ZIP archive that would inflate to {inflated:,} bytes, more than "
+                        f"the {MAX_3MF_INFLATED_BYTES:,} a 3MF may hold here (refused unread)")
             bad = z.testzip()
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError, NotImplementedError) as exc:
+    except _ZIP_ERRORS as exc:
         return f"is not a readable ZIP archive (a 3MF is one): {exc}"
     if bad is not None:
         return f"is a damaged ZIP archive: the entry '{bad}' fails its CRC check"
@@ -92,8 +107,16 @@ def _3mf_problem(data: bytes) -> str | None:
         held = ", ".join(names[:3]) + (", ..." if len(names) > 3 else "") or "nothing"
         return (f"is a ZIP archive but not a 3MF: it has no 3D model part ("
                 f"3D/3dmodel.model); it holds {held}")
-    with zipfile.ZipFile(io.BytesIO(data)) as z:
-        return _model_problem(models[0], z.read(models[0]))
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            xml = z.read(models[0])
+    except _ZIP_ERRORS as exc:
+        return f"is not a readable ZIP archive (a 3MF is one): {exc}"
+    return _model_problem(models[0], xml)
+
+
+class _Doctype(Exception):
+    """A model part with a document type declaration (where entities are declared)."""
 
 
 def _model_problem(part: str, xml: bytes) -> str | None:
@@ -107,12 +130,19 @@ def _model_problem(part: str, xml: bytes) -> str | None:
         if local in seen:
             seen[local] += 1
 
+    def doctype(*args) -> None:
+        raise _Doctype()
+
     parser = pyexpat.ParserCreate(namespace_separator=" ")
     parser.StartElementHandler = start
+    parser.StartDoctypeDeclHandler = doctype  # entities (billion laughs, XXE) never reached
     try:
         parser.Parse(xml, True)
     except pyexpat.ExpatError as exc:
         return f"is a 3MF whose model part {part} is not well-formed XML ({exc})"
+    except _Doctype:
+        return (f"is a 3MF whose model part {part} declares a DTD (<!DOCTYPE>), which 3MF "
+                "(an OPC package) does not allow; refused before any entity is expanded")
     if not seen["triangle"]:
         return f"is a 3MF without triangles: its model part {part} holds no mesh"
     if not seen["item"]:

@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
@@ -41,6 +42,17 @@ PROFILE_NAMES = ("calibrated", "uniform", "paper-s1", "paper-s3", "simulated")
 LINEAR_MODEL_NAMES = ("composite", "thin")
 EXTRA_MODEL_NAMES = ("large", "fe")
 MODEL_NAMES = LINEAR_MODEL_NAMES + EXTRA_MODEL_NAMES
+#: Smallest layer thickness and modulus: the model is tested down to 1 um layers (0.5 um
+#: channels, tests/test_stress.py); far below, the plate's h^2 and h^3 underflow (a 1e-300 mm
+#: layer gave NaN, a 5e-324 kPa modulus a ZeroDivisionError: issue 27's fuzzing). 0.1 um and
+#: 1 Pa are far below any silicone layer.
+MIN_LAYER_MM = 1e-4
+MIN_MODULUS_KPA = 1e-3
+#: The one name rule (CLI, Python API, moldgen serve): a design name becomes file names and a
+#: folder, so it is a plain file stem -- nothing that leaves the output folder (no '/', no
+#: leading '.'), nothing past the file system's 255-byte limit once a part suffix is added.
+NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,63}")
+NAME_RULE = "letters, digits, '.', '_' or '-' (1-64, not starting with '.' or '-'), or empty"
 
 
 @dataclass(frozen=True)
@@ -77,9 +89,12 @@ def _num(default: float, rng: Range, doc: str, cli: str, group: str = "fabricati
 
 
 def _text(default: str, doc: str, cli: str, group: str, choices: tuple[str, ...] | None = None,
-          default_doc: str | None = None) -> Any:
+          default_doc: str | None = None, **rule: Any) -> Any:
+    """A text field; ``rule``: ``pattern`` (a compiled regex the whole value must match when it
+    is not empty) and ``rule`` (how the pattern reads in an error)."""
     return field(default=default, metadata={"doc": doc, "cli": cli, "group": group,
-                                            "choices": choices, "default_doc": default_doc})
+                                            "choices": choices, "default_doc": default_doc,
+                                            **rule})
 
 
 @dataclass(frozen=True)
@@ -102,17 +117,17 @@ class DesignSpec:
     R: float = _num(38.0, Range(1.0, 1000.0, unit="mm"), "outer radius, mm", "--R", "model")
     rin: float = _num(0.0, Range(0.0, 1.0, hi_open=True), "cut-out ratio R_in/R (0 = disk)",
                       "--rin", "model")
-    h_s: float = _num(9.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+    h_s: float = _num(9.0, Range(MIN_LAYER_MM, 100.0, unit="mm"),
                       "top (channelled) layer thickness, mm", "--hs", "model")
-    h_f: float = _num(1.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+    h_f: float = _num(1.0, Range(MIN_LAYER_MM, 100.0, unit="mm"),
                       "bottom (strain-limiting) layer thickness, mm", "--hf", "model")
-    h_c: float = _num(5.0, Range(0.0, 100.0, lo_open=True, unit="mm"),
+    h_c: float = _num(5.0, Range(MIN_LAYER_MM, 100.0, unit="mm"),
                       "channel height at mid-span, mm", "--hc", "model")
     theta: float = _num(0.0, Range(-45.0, 45.0, lo_open=True, hi_open=True, unit="deg"),
                         "channel tilt angle, degrees (<0 taller at the rim)", "--theta", "model")
-    E_f: float = _num(C.ECOFLEX_0050_E_KPA, Range(0.0, 1e9, lo_open=True, unit="kPa"),
+    E_f: float = _num(C.ECOFLEX_0050_E_KPA, Range(MIN_MODULUS_KPA, 1e9, unit="kPa"),
                       "modulus of the strain-limiting layer, kPa", "--Ef", "model")
-    E_s: float = _num(C.ECOFLEX_0050_E_KPA, Range(0.0, 1e9, lo_open=True, unit="kPa"),
+    E_s: float = _num(C.ECOFLEX_0050_E_KPA, Range(MIN_MODULUS_KPA, 1e9, unit="kPa"),
                       "modulus of the channelled layer, kPa", "--Es", "model")
     nu: float = _num(C.ECOFLEX_0050_NU, Range(0.0, 0.5, unit=""), "Poisson's ratio of both layers",
                      "--nu", "model")
@@ -168,7 +183,8 @@ class DesignSpec:
                             Range(*CHORD_TOL_RANGE_MM, unit="mm"),
                             "chord tolerance of the tessellation, mm", "--tolerance")
     name: str = _text("", "design name (output folder)", "--name", "fabrication",
-                      default_doc="derived from the parameters")
+                      default_doc="derived from the parameters", pattern=NAME_RE,
+                      rule=NAME_RULE)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -179,6 +195,8 @@ class DesignSpec:
             label = f.metadata.get("cli") or f.name
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise SpecError(label, value, f"a number in {rng}")
+            if isinstance(value, int) and not -1e300 < value < 1e300:  # float() would overflow
+                raise SpecError(label, value, str(rng))
             if f.type in ("int", int):
                 if not math.isfinite(value) or float(value) != int(value):
                     raise SpecError(label, value, f"a whole number in {rng}")
@@ -187,6 +205,7 @@ class DesignSpec:
                 object.__setattr__(self, f.name, float(value))
             if not rng.contains(float(value)):
                 raise SpecError(label, value, str(rng))
+        _check_text(self)
         if self.h_c >= self.h_s:
             raise SpecError("--hc", self.h_c, f"< h_s = {self.h_s:g} mm (the channel sits inside "
                             "the top layer)", "lower --hc or raise --hs")
@@ -237,6 +256,21 @@ class DesignSpec:
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def _check_text(spec: DesignSpec) -> None:
+    """Text fields are text, and match their ``pattern`` (the name rule) -- before any use."""
+    for f in fields(spec):
+        if f.type not in ("str", str):
+            continue
+        value = getattr(spec, f.name)
+        label = f.metadata.get("cli") or f.name
+        if not isinstance(value, str):
+            raise SpecError(label, value, "text" + (": " + f.metadata["rule"]
+                                                    if f.metadata.get("rule") else ""))
+        pattern = f.metadata.get("pattern")
+        if pattern is not None and value and not pattern.fullmatch(value):
+            raise SpecError(label, value, f.metadata["rule"])
+
+
 def default_name(spec: DesignSpec) -> str:
     """A readable, filesystem-safe name from the main parameters."""
     def g(x: float) -> str:
@@ -264,16 +298,20 @@ def spec_from_mapping(data: Mapping[str, Any], base: DesignSpec | None = None) -
 
 def load_toml(path: str) -> dict[str, Any]:
     """Read a design TOML file ([design] table or top-level keys)."""
-    import tomllib
+    from moldgen.tomlfile import LongValue, read_toml
 
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError("--config", path, "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError("--config", path, "valid TOML", str(exc)) from None
-    return dict(data.get("design", data))
+        data = read_toml(path, "--config")
+    except LongValue as exc:  # name the field's option and its range, as for any bad number
+        f = {f.name: f for f in fields(DesignSpec)}.get(exc.key)
+        if f is None or f.metadata.get("range") is None:
+            raise
+        raise SpecError(f.metadata["cli"], exc.value, str(f.metadata["range"]),
+                        f"in {exc.where}") from None
+    design = data.get("design", data)
+    if not isinstance(design, dict):
+        raise SpecError("--config", path, "a TOML file whose [design] is a table")
+    return dict(design)
 
 
 #: The paper's designs, shipped as package data (``moldgen.templates``: the repository's

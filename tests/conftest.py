@@ -9,8 +9,26 @@ import os
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
+# The hostile-input suites (tests/test_fuzz_*.py, tests/fuzz_support.py): a modest budget per
+# test in the default run; HYPOTHESIS_PROFILE=slow (with -m slow, which then selects them)
+# multiplies it into the thousands (fuzz_support.examples).
+settings.register_profile("slow", deadline=None, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+elif os.environ.get("HYPOTHESIS_PROFILE"):
+    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under HYPOTHESIS_PROFILE=slow the hostile-input suites are slow tests (``-m slow``
+    selects them, with their large budget)."""
+    if os.environ.get("HYPOTHESIS_PROFILE") != "slow":
+        return
+    import pytest
+
+    for item in items:
+        if item.path.name.startswith("test_fuzz_"):
+            item.add_marker(pytest.mark.slow)
 
 # The section-simulation cache (moldgen.simulate.cache) of a test run lives in a fresh folder, so
 # tests neither read a user's cache nor leave entries in it (worker processes inherit it).

@@ -217,15 +217,9 @@ def load_config(path: str | os.PathLike) -> CatalogueConfig:
     (``theta = "-1.5:3:0.75"``, ``rin = [0, 0.25, 0.5]``); ``[catalogue]`` (or top-level keys)
     may set ``parts``, ``formats``, ``out``, ``jobs`` and ``scheduler``.
     """
-    import tomllib
+    from moldgen.tomlfile import read_toml
 
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError("--config", str(path), "an existing TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError("--config", str(path), "valid TOML", str(exc)) from None
+    data = read_toml(path, "--config")  # missing, unreadable, not UTF-8, not TOML: one line
     settings = dict(data.get("catalogue", {}))
     for k in _CONFIG_KEYS:
         if k in data and k not in settings:

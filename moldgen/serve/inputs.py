@@ -16,6 +16,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from moldgen import spec as _spec
 from moldgen.errors import SpecError
 from moldgen.parts import PART_KEYS, PARTS
 from moldgen.schema import spec_schema
@@ -24,9 +25,9 @@ from moldgen.spec import (FIELD_NAMES, PROFILE_NAMES, TEMPLATES, DesignSpec, loa
 
 #: Strain profiles the server evaluates (no file, no FE inside a predict).
 SERVED_PROFILES = tuple(p for p in PROFILE_NAMES if p != "simulated")
-#: A design name becomes file names and the zip's folder: a plain stem only.
-NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,63}")
-NAME_RULE = "letters, digits, '.', '_' or '-' (1-64, not starting with '.' or '-'), or empty"
+#: A design name becomes file names and the zip's folder: the spec's one name rule (the
+#: ``name`` field's metadata; DesignSpec checks it for the CLI, the API and the server alike).
+NAME_RE, NAME_RULE = _spec.NAME_RE, _spec.NAME_RULE
 #: Keys a request may add to the spec fields: the base template, and for /api/build the build
 #: options that moldgen build takes as flags (--slice is not served: it needs CuraEngine).
 TEMPLATE_KEY = "template"
@@ -85,10 +86,6 @@ def spec_from_request(data: Any, extra_keys: tuple[str, ...] = ()) -> tuple[Desi
     if "profile" in data and data["profile"] not in SERVED_PROFILES:
         raise SpecError("--profile", _short(data["profile"]), "one of " + ", ".join(SERVED_PROFILES)
                         + " (moldgen serve reads no files and runs no FE inside a prediction)")
-    if "name" in data:
-        name = data["name"]
-        if not isinstance(name, str) or (name and not NAME_RE.fullmatch(name)):
-            raise SpecError("--name", _short(name), NAME_RULE)
     if template is not None:
         if template not in TEMPLATES:
             raise SpecError("--template", _short(template), "one of " + ", ".join(TEMPLATES))

@@ -564,6 +564,14 @@ def to_toml(mat: Material, extra: dict | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _finite(v: int | float) -> bool:
+    """A finite float, or an int a float can hold (TOML integers have any number of digits)."""
+    try:
+        return bool(np.isfinite(float(v)))
+    except OverflowError:
+        return False
+
+
 def _from_table(t: dict, where: str) -> Material:
     def bad(what, value, allowed):
         return SpecError(f"--material {where}: {what}", value, allowed)
@@ -580,7 +588,7 @@ def _from_table(t: dict, where: str) -> Material:
     if not isinstance(consts, dict) or not consts:
         raise bad("constants", consts, "a [material.constants] table")
     for k, v in consts.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
             raise bad(f"constants.{k}", v, "a finite number")
     names = {"yeoh": [f"C{i}0" for i in (1, 2, 3)], "gent": ["mu", "Jm"],
              "ogden": [f"{p}{i}" for i in (1, 2, 3) for p in ("mu", "alpha")]}[model]
@@ -610,7 +618,7 @@ def _from_table(t: dict, where: str) -> Material:
     try:
         max_stretch = float(t.get("max_stretch", C.SIM_MAX_SURFACE_STRETCH))
         bulk_ratio = float(t.get("bulk_ratio", SIM_BULK_RATIO))
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: a 400-digit integer
         raise bad("max_stretch/bulk_ratio", (t.get("max_stretch"), t.get("bulk_ratio")),
                   "numbers") from None
     if not (max_stretch > 1.0 and np.isfinite(max_stretch)):
@@ -638,15 +646,11 @@ def load_material(name_or_path) -> Material:
     if not (key.endswith(".toml") or os.sep in key or os.path.exists(key)):
         raise SpecError("--material", key, "one of " + ", ".join(MATERIALS)
                         + " or a material TOML file")
-    import tomllib
+    from moldgen.tomlfile import read_toml
 
-    try:
-        with open(key, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SpecError("--material", key, "a named material or an existing TOML file") from None
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SpecError("--material", key, f"a readable TOML file ({exc})") from None
+    if not os.path.exists(key):
+        raise SpecError("--material", key, "a named material or an existing TOML file")
+    data = read_toml(key, "--material")  # unreadable, not UTF-8, not TOML: one line
     table = data.get("material")
     if not isinstance(table, dict):
         raise SpecError("--material", key, "a TOML file with a [material] table")
