@@ -338,8 +338,10 @@ def template_path(name: str) -> Any:
     return path
 
 
-def load_template(name: str, **overrides: Any) -> DesignSpec:
-    """One of the paper's designs (:data:`TEMPLATES`) as a DesignSpec, with field overrides."""
+def load_template(name: str, /, **overrides: Any) -> DesignSpec:
+    """One of the paper's designs (:data:`TEMPLATES`) as a DesignSpec, with field overrides
+    (``name`` is positional-only: the spec's own ``name`` field is an override like any other;
+    a server request with both a template and a name raised TypeError, issue 27)."""
     return spec_from_mapping({**load_toml(str(template_path(name))), **overrides})
 
 

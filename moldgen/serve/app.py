@@ -4,6 +4,8 @@ Routes (spec fields as a JSON object for POST, as query parameters for GET; ``te
 base, as ``--template`` is for the CLI):
 
 - ``GET /``: the page; ``GET /static/...``: its script, style and the vendored three.js.
+- ``GET /openapi.json``: this API as OpenAPI 3.0, from the same field metadata
+  (:mod:`moldgen.serve.openapi`).
 - ``GET /api/schema``: every DesignSpec field (:func:`moldgen.schema.spec_schema`), the
   templates' fields, the part and picture names.
 - ``POST /api/predict``: ``moldgen predict --json``'s object.
@@ -40,7 +42,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from moldgen.errors import MoldgenError
-from moldgen.serve import inputs
+from moldgen.serve import inputs, openapi
 from moldgen.serve.jobs import KINDS, Busy, Jobs
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -269,6 +271,12 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         await run_in_threadpool(jobs.cancel, job.id)
         return JSONResponse(job.status())
 
+    async def simulate_job(request: Request) -> JSONResponse:
+        """One route for both methods, so a 405 there lists both in ``Allow``."""
+        if request.method == "DELETE":
+            return await simulate_cancel(request)
+        return await simulate_status(request)
+
     async def simulate_events(request: Request) -> StreamingResponse:
         job = find_job(request)
 
@@ -295,7 +303,8 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
                             status_code=status)
 
     async def http_error(request: Request, exc: HTTPException) -> JSONResponse:
-        return JSONResponse({"error": exc.detail}, status_code=exc.status_code)
+        return JSONResponse({"error": exc.detail}, status_code=exc.status_code,
+                            headers=exc.headers)  # e.g. 405's Allow (RFC 9110)
 
     @contextlib.asynccontextmanager
     async def lifespan(app):
@@ -305,14 +314,14 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
     app = Starlette(routes=[
         Route("/", index),
         Route("/api/schema", schema),
+        Route("/openapi.json", openapi.endpoint),
         Route("/api/predict", predict, methods=["POST"]),
         Route("/api/build", build, methods=["POST"]),
         Route("/api/parts", parts),
         Route("/api/mesh/{part}", mesh),
         Route("/api/picture/{name}", picture),
         Route("/api/simulate", simulate_start, methods=["POST"]),
-        Route("/api/simulate/{job}", simulate_status),
-        Route("/api/simulate/{job}", simulate_cancel, methods=["DELETE"]),
+        Route("/api/simulate/{job}", simulate_job, methods=["GET", "DELETE"]),
         Route("/api/simulate/{job}/events", simulate_events),
         Mount("/static", StaticFiles(directory=STATIC)),
     ], exception_handlers={MoldgenError: moldgen_error, HTTPException: http_error},
