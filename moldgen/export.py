@@ -8,7 +8,10 @@ them are written does :meth:`Staging.commit` move them into place with ``os.repl
 per file on POSIX and Windows), the report last -- so a reader never sees a half-written file,
 and a report always describes files that are complete. Any error while staging removes every
 temporary file and, if this build created the output directory, the directory too: a failed
-build leaves nothing behind.
+build leaves nothing behind. A staging file is named ``.<name>.<pid>.<random>.tmp``: a build
+killed outright (kill -9) cannot remove its own, so the next staging in that directory removes
+those whose process is gone (never those of a build still running there). An OSError while
+writing (a full disk) is :class:`WriteError`: one line naming the file.
 """
 
 from __future__ import annotations
@@ -17,12 +20,15 @@ import functools
 import hashlib
 import json
 import os
+import re
 import tempfile
 import threading
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
+
+from moldgen.errors import MoldgenError
 
 def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
     """Binary STL (little-endian float32) of an indexed mesh; normals from the winding."""
@@ -94,6 +100,52 @@ def _umask() -> int:
 _UMASK_LOCK = threading.Lock()
 
 
+class WriteError(MoldgenError):
+    """A file of the output could not be written (a full disk, no permission, a path that is a
+    file): one line naming the file and the system's reason. Nothing partial is left."""
+
+    def __init__(self, path: str | os.PathLike, exc: OSError):
+        self.path = str(path)
+        reason = exc.strerror or type(exc).__name__
+        super().__init__(f"cannot write {self.path}: {reason} (errno {exc.errno}); nothing "
+                         "was written")
+
+
+#: A staging temp file: ``.<name>.<pid>.<random>.tmp`` -- the pid says whose it is, so a later
+#: build removes those a killed build (kill -9, power loss) left, never a live build's.
+_TEMP_RE = re.compile(r"^\..+\.(\d+)\.[A-Za-z0-9_]+\.tmp$")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: alive, someone else's
+        return True
+    return True
+
+
+def remove_dead_temp_files(directory: str | os.PathLike) -> list[Path]:
+    """Delete the staging temp files in ``directory`` whose writer process is gone."""
+    removed = []
+    try:
+        entries = list(Path(directory).iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        m = _TEMP_RE.match(p.name)
+        if m and not _pid_alive(int(m.group(1))):
+            try:
+                p.unlink()
+                removed.append(p)
+            except OSError:
+                pass
+    return removed
+
+
 class Staging:
     """Stage files in ``out_dir`` and move them into place together, or remove them all.
 
@@ -114,20 +166,33 @@ class Staging:
         while not p.exists():
             missing.append(p)
             p = p.parent
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # a file in the way, no permission, a full disk
+            self._created = missing
+            self._cleanup()
+            raise WriteError(self.out_dir, exc) from None
         self._created = missing  # deepest first
+        remove_dead_temp_files(self.out_dir)  # what a killed build left
         return self
 
     def add(self, name: str, data: bytes) -> Path:
         """Write ``data`` to a temporary file next to ``out_dir / name``; returns the final path."""
         final = self.out_dir / name
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=self.out_dir)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.{os.getpid()}.", suffix=".tmp",
+                                       dir=self.out_dir)
+        except OSError as exc:
+            raise WriteError(final, exc) from None
         try:
             os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; files are for sharing
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
+        except OSError as exc:  # ENOSPC, EDQUOT, EIO: one line, the temp file removed
+            Path(tmp).unlink(missing_ok=True)
+            raise WriteError(final, exc) from None
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
@@ -138,7 +203,10 @@ class Staging:
         """Move every staged file into place (in the order added), then delete ``stale`` names
         (files of a previous build in this directory that this build does not produce)."""
         for tmp, final in self._staged:
-            os.replace(tmp, final)
+            try:
+                os.replace(tmp, final)
+            except OSError as exc:  # e.g. a directory where the file goes
+                raise WriteError(final, exc) from None
         self._committed = True
         keep = {final.name for _, final in self._staged}
         for name in stale:

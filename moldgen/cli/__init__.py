@@ -54,6 +54,13 @@ class LazyGroup(click.Group):
             return super().invoke(ctx)
         except MoldgenError as exc:
             raise click.ClickException(str(exc)) from None
+        except OSError as exc:  # the environment (a full disk, a path that is a file), not a
+            raise click.ClickException(_os_error(exc)) from None  # bug: one line too
+
+
+def _os_error(exc: OSError) -> str:
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{exc.strerror or exc} (errno {exc.errno})"
 
 
 def _available(name: str) -> bool:
