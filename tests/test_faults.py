@@ -238,3 +238,29 @@ def test_two_builds_at_once_ten_times(references, tmp_path):
     for i in range(10):
         rec = concurrent_once(references, tmp_path / f"g{i}")
         assert not rec["violations"], rec
+
+
+# --- a stopped server ----------------------------------------------------------------------------
+def test_stopped_server_leaves_no_process_and_no_temp_folder(tmp_path):
+    """``moldgen serve`` stopped (SIGTERM, as running_server does) while a simulation runs:
+    no worker left, and nothing left in its TMPDIR -- uvicorn re-raises SIGTERM after its
+    shutdown, so multiprocessing's atexit never removed its ``pymp-*`` folder (issue 27)."""
+    import urllib.request
+
+    psutil = pytest.importorskip("psutil")
+    pytest.importorskip("uvicorn", reason="the test extra has it: pip install -e '.[test]'")
+    from serve_server import running_server
+
+    tmp = tmp_path / "server-tmp"
+    with running_server(tmp) as (base, proc):
+        req = urllib.request.Request(base + "/api/simulate", method="POST",
+                                     data=json.dumps({"template": "swimmer"}).encode(),
+                                     headers={"content-type": "application/json"})
+        with urllib.request.urlopen(req, timeout=60) as r:
+            assert r.status == 202
+        time.sleep(0.5)
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        assert kids and any(p.name.startswith("pymp-") for p in tmp.iterdir())
+    gone, alive = psutil.wait_procs(kids, timeout=10)
+    assert not alive, [p.cmdline() for p in alive]
+    assert list(tmp.iterdir()) == []

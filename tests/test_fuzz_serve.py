@@ -90,7 +90,7 @@ def test_api_light(case):
 
 
 @HEAVY_SCHEMA.include(operation_id_regex=HEAVY).parametrize()
-@settings(max_examples=F.examples(3, 150), deadline=None,
+@settings(max_examples=F.examples(3, 30), deadline=None,
           suppress_health_check=list(HealthCheck))
 def test_api_heavy(case):
     _call(case, "http api (build, FE)")

@@ -203,8 +203,33 @@ class Jobs:
     def shutdown(self) -> None:
         for job in list(self._jobs.values()):
             self.cancel(job.id)
+        if _CTX is not None:
+            _release_forkserver()
 
     def _forget_old(self) -> None:
         done = [j for j in self._jobs.values() if j.state != "running"]
         for job in sorted(done, key=lambda j: j.started)[: max(0, len(self._jobs) - self.keep)]:
             del self._jobs[job.id]
+
+
+def _release_forkserver() -> None:
+    """Stop the forkserver the runs were forked from and remove multiprocessing's temporary
+    folder (``pymp-*``, its socket). multiprocessing does both at exit, but uvicorn ends the
+    server by re-raising SIGTERM after its shutdown, so atexit never runs and every stopped
+    server that had run a simulation left its ``pymp-*`` folder behind (issue 27's load run).
+    The next run, if any, starts a new forkserver in a new folder."""
+    from multiprocessing import forkserver, util
+
+    stop = getattr(getattr(forkserver, "_forkserver", None), "_stop", None)
+    if stop is not None:
+        try:
+            stop()
+        except OSError:
+            pass
+    remove = getattr(util, "_remove_temp_dir", None)  # the finalizer atexit would have run
+    for fin in list(getattr(util, "_finalizer_registry", {}).values()):
+        if remove is not None and getattr(fin, "_callback", None) is remove:
+            try:
+                fin()  # runs once: removes the folder, forgets it, unregisters itself
+            except OSError:
+                pass
