@@ -42,6 +42,8 @@ sys.path.insert(0, str(HERE))
 from _common import REPO, machine, table  # noqa: E402
 
 FUZZ_TESTS = sorted(str(p.relative_to(REPO)) for p in (REPO / "tests").glob("test_fuzz_*.py"))
+#: The pytest outputs and the tally of the last run (out/ is not committed).
+LOG_DIR = REPO / "out"
 VIOLATIONS = ("traceback", "hang", "memory", "escape", "partial", "lines", "long line")
 
 
@@ -77,6 +79,11 @@ def suites() -> tuple[list[str], dict]:
                                 _env(HYPOTHESIS_PROFILE="slow", MOLDGEN_FUZZ_TALLY=tally_path))
     records = [json.loads(ln) for ln in Path(tally_path).read_text().splitlines() if ln]
     os.unlink(tally_path)
+    LOG_DIR.mkdir(parents=True, exist_ok=True)
+    (LOG_DIR / "reliability-default.log").write_text(text)
+    (LOG_DIR / "reliability-slow.log").write_text(text2)
+    (LOG_DIR / "reliability-tally.jsonl").write_text("".join(json.dumps(r) + "\n"
+                                                             for r in records))
     slow = {"rc": rc2, "summary": _summary(text2), "seconds": secs2}
     if rc2 != 0:
         fails = [ln for ln in text2.splitlines() if ln.startswith(("FAILED", "ERROR"))]
@@ -93,17 +100,19 @@ def family_table(records: list[dict]) -> str:
         for v in r["violations"]:
             c[v if v in VIOLATIONS else "other"] += 1
         c["numeric warnings"] += 1 if r.get("numeric_warnings") else 0
+        c["slowest"] = max(c["slowest"], r.get("elapsed_s") or 0.0)
     rows = []
     for fam in sorted(fams):
         c = fams[fam]
         rows.append([fam, c["cases"], c["ok"] + c["killed"], c["error"], c["traceback"],
                      c["hang"], c["memory"], c["escape"], c["partial"],
-                     c["lines"] + c["long line"], c["other"], c["numeric warnings"]])
-    total = [sum(r[i] for r in rows) for i in range(1, len(rows[0]))] if rows else []
-    rows.append(["**all**", *total])
+                     c["lines"] + c["long line"], c["other"], c["numeric warnings"],
+                     f"{c['slowest']:.2f}" if c["slowest"] else "-"])
+    total = [sum(r[i] for r in rows) for i in range(1, len(rows[0]) - 1)] if rows else []
+    rows.append(["**all**", *total, "-"])
     return table(["family", "cases", "succeeded", "refused (exit != 0)", "tracebacks", "hangs",
                   "memory", "escapes", "partial files", "> 3 lines / long", "other", "numeric"
-                  " warnings"], rows)
+                  " warnings", "slowest case s"], rows)
 
 
 def fault_tables(records: list[dict]) -> list[str]:
@@ -286,6 +295,8 @@ def main() -> int:
                 f"- Slow profile (`HYPOTHESIS_PROFILE=slow python -m pytest -m slow` over the "
                 f"same files and tests/test_faults.py): {s['summary']}, {s['seconds']:.0f} s.",
                 *(["- Failures: " + "; ".join(s["failures"])] if s.get("failures") else []),
+                "- The pytest outputs and every tallied case (its arguments, how it ended, its "
+                "time) are left in out/reliability-*.log and out/reliability-tally.jsonl.",
                 "", "Cases of the slow run per family, and how each ended (a case is one "
                 "command line, API call, HTTP request or fault run; *refused* is a non-zero "
                 "exit, a MoldgenError or a 4xx; the violation columns count cases that broke "

@@ -23,7 +23,7 @@ import numpy as np
 
 from moldgen import constants as C
 from moldgen import coupon_dims
-from moldgen.errors import MoldgenError
+from moldgen.errors import MoldgenError, shown
 from moldgen.simulate.material import MATERIALS, Material
 
 #: Standard gravity, m/s^2 (mass_g -> newtons).
@@ -97,10 +97,11 @@ def _number(text: str, col: str, line: int, path: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise CalibrationError(f"{path} line {line}: {col} = {text.strip()!r} is not a "
+        raise CalibrationError(f"{path} line {line}: {col} = {shown(text.strip())} is not a "
                                "number") from None
     if not np.isfinite(v):
-        raise CalibrationError(f"{path} line {line}: {col} = {text.strip()!r} is not finite")
+        raise CalibrationError(f"{path} line {line}: {col} = {shown(text.strip())} is not "
+                               "finite")
     return v
 
 
@@ -127,20 +128,20 @@ def read_coupon_csv(path: str, gauge_mm: float, width_mm: float,
     header = [h.strip().lower() for h in rows[0]]
     if "extension_mm" not in header:
         raise CalibrationError(f"{path}: missing column extension_mm (columns: "
-                               f"{', '.join(header) or 'none'})")
+                               f"{shown(', '.join(header), 200) if header else 'none'})")
     if "force_n" in header:
         fcol, scale = "force_n", 1.0
     elif "mass_g" in header:
         fcol, scale = "mass_g", G_N_PER_KG / 1000.0
     else:
         raise CalibrationError(f"{path}: missing column force_n (or mass_g) (columns: "
-                               f"{', '.join(header)})")
+                               f"{shown(', '.join(header), 200)})")
     ie, iff = header.index("extension_mm"), header.index(fcol)
     ext, force = [], []
     for k, r in enumerate(rows[1:], start=2):
         if len(r) <= max(ie, iff):
             raise CalibrationError(f"{path} line {k}: {len(r)} fields, expected "
-                                   f"{len(header)} ({', '.join(header)})")
+                                   f"{len(header)} ({shown(', '.join(header), 200)})")
         e = _number(r[ie], "extension_mm", k, path)
         f = _number(r[iff], fcol, k, path)
         if e < 0:

@@ -37,7 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
-from moldgen.errors import ProfileError
+from moldgen.errors import ProfileError, shown
 
 #: Calibrated theta range of the paper's strain fits (Fig S1, S3), degrees.
 CALIBRATED_THETA_RANGE_DEG = (-1.5, 3.0)
@@ -244,7 +244,8 @@ def from_csv(path: str, rin: float = 0.0) -> Profile:
         raise bad("empty file; expected a header 'r_over_R,strain' and at least 2 rows")
     header = [c.strip() for c in rows[0]]
     if "r_over_R" not in header or "strain" not in header:
-        raise bad(f"missing column(s): header is {','.join(header)!r}, expected 'r_over_R,strain'")
+        raise bad(f"missing column(s): header is {shown(','.join(header))}, expected "
+                  "'r_over_R,strain'")
     ir, ie = header.index("r_over_R"), header.index("strain")
     xs, es = [], []
     for lineno, row in enumerate(rows[1:], start=2):
@@ -253,9 +254,9 @@ def from_csv(path: str, rin: float = 0.0) -> Profile:
         try:
             xv, ev = float(row[ir]), float(row[ie])
         except ValueError:
-            raise bad(f"line {lineno}: non-numeric value in {row!r}") from None
+            raise bad(f"line {lineno}: non-numeric value in {shown(row)}") from None
         if not (math.isfinite(xv) and math.isfinite(ev)):
-            raise bad(f"line {lineno}: NaN or infinite value in {row!r}")
+            raise bad(f"line {lineno}: NaN or infinite value in {shown(row)}")
         xs.append(xv)
         es.append(ev)
     if len(xs) < 2:

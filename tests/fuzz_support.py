@@ -37,6 +37,11 @@ MAX_LINES = 3
 MAX_LINE_CHARS = 1000
 #: Per case, in process; a build of one part takes well under a second.
 TIME_LIMIT_S = float(os.environ.get("MOLDGEN_FUZZ_TIME_LIMIT", "30"))
+#: Cases that ask for the FE tiers inside predict (``--model large|fe``, ``--profile
+#: simulated``, drawn by the slow profile only): a continuation at strain x (R/H)^2 >> 1 may
+#: take minutes (measured: 84 s for --model large --R 1000 --strain 1), bounded by its minimum
+#: step; they get this limit, and their times are in the tally.
+EXPENSIVE_TIME_LIMIT_S = float(os.environ.get("MOLDGEN_FUZZ_EXPENSIVE_LIMIT", "600"))
 #: Peak resident set of the test process (ru_maxrss): a case that inflates a bomb trips it.
 MEMORY_LIMIT_MB = float(os.environ.get("MOLDGEN_FUZZ_MEMORY_MB", "3000"))
 
@@ -65,18 +70,23 @@ def lines_of(text: str) -> list[str]:
 
 
 def violations_of(exit_code: int, text: str, exception: BaseException | None,
-                  elapsed_s: float, *, max_lines: int = MAX_LINES) -> list[str]:
-    """What is wrong with one case's ending (empty: it ended one of the two allowed ways)."""
+                  elapsed_s: float, *, max_lines: int = MAX_LINES,
+                  time_limit_s: float | None = None, report_marker: str | None = None
+                  ) -> list[str]:
+    """What is wrong with one case's ending (empty: it ended one of the two allowed ways).
+    ``report_marker``: a command whose verdict is a report (``check``: exit 1 and ``FAIL:``)
+    may print more than 3 lines when it found defects -- that is its answer, not an error."""
     bad = []
     if exception is not None and not isinstance(exception, SystemExit):
         bad.append("traceback")
     if "Traceback (most recent call last)" in text:
         bad.append("traceback")
-    if exit_code != 0 and len(lines_of(text)) > max_lines:
+    report = report_marker is not None and exit_code == 1 and report_marker in text
+    if exit_code != 0 and len(lines_of(text)) > max_lines and not report:
         bad.append("lines")
     if exit_code != 0 and any(len(ln) > MAX_LINE_CHARS for ln in lines_of(text)):
         bad.append("long line")
-    if elapsed_s > TIME_LIMIT_S:
+    if elapsed_s > (TIME_LIMIT_S if time_limit_s is None else time_limit_s):
         bad.append("hang")
     if peak_rss_mb() > MEMORY_LIMIT_MB:
         bad.append("memory")
@@ -173,7 +183,8 @@ def chdir(path: Path):
 
 
 def run_cli(family: str, args: list[str], sandbox: Path, *, outs: Iterable[str] = ("work/out",),
-            build_outs: Iterable[str] = (), input: bytes | None = None) -> Outcome:
+            build_outs: Iterable[str] = (), input: bytes | None = None,
+            time_limit_s: float | None = None, report_marker: str | None = None) -> Outcome:
     """``moldgen ARGS`` in process, cwd ``sandbox/work`` (created), checked by the oracle:
     ``outs``: folders (relative to ``sandbox``) the case may write in; ``build_outs``: those
     holding a build, whose files must be complete. Tallies and returns the outcome; the caller
@@ -193,7 +204,8 @@ def run_cli(family: str, args: list[str], sandbox: Path, *, outs: Iterable[str] 
         import traceback
 
         text += "".join(traceback.format_exception(exc))
-    bad = violations_of(res.exit_code, text, exc, elapsed)
+    bad = violations_of(res.exit_code, text, exc, elapsed, time_limit_s=time_limit_s,
+                        report_marker=report_marker)
     after = snapshot(sandbox)
     if escapes(before, after, outs):
         bad.append("escape")
@@ -201,8 +213,13 @@ def run_cli(family: str, args: list[str], sandbox: Path, *, outs: Iterable[str] 
         if partial_files(sandbox / o):
             bad.append("partial")
     tally(family, "ok" if res.exit_code == 0 else "error", bad, elapsed_s=round(elapsed, 4),
-          numeric_warnings=len(seen))
+          numeric_warnings=len(seen), args=shown_args(args))
     return Outcome(res.exit_code, text, exc, elapsed, bad, len(seen))
+
+
+def shown_args(args: list[str], limit: int = 200) -> str:
+    text = " ".join(args)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def assert_clean(o: Outcome, context: Any = "") -> None:

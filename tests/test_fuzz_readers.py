@@ -171,10 +171,9 @@ def threemf_bytes(draw) -> bytes:
 
 
 def _check_outcome(o: F.Outcome, data: bytes) -> None:
-    """Clean, and a refusal is one ``Error:`` line or check's own defect report."""
-    report = "FAIL:" in o.output
-    if report:  # the defect report may be long: judge only traceback, time, files
-        o.violations = [v for v in o.violations if v not in ("lines", "long line")]
+    """Clean, and a refusal is one ``Error:`` line or check's own defect report (exit 1,
+    ``FAIL: n defect(s)``: the oracle lets it be longer than 3 lines)."""
+    report = o.exit_code == 1 and "FAIL:" in o.output
     F.assert_clean(o, data[:200])
     if o.exit_code != 0 and not report:
         assert o.error_line.startswith("Error: check: "), o.output
@@ -186,7 +185,8 @@ def test_check_reads_any_stl(data):
     with tempfile.TemporaryDirectory(prefix="moldgen-fuzz-") as tmp:
         (Path(tmp) / "work").mkdir()
         (Path(tmp) / "work" / "f.stl").write_bytes(data)
-        o = F.run_cli("check stl", ["check", "--no-thickness", "f.stl"], Path(tmp), outs=())
+        o = F.run_cli("check stl", ["check", "--no-thickness", "f.stl"], Path(tmp), outs=(),
+                      report_marker="FAIL:")
     _check_outcome(o, data)
 
 
@@ -196,7 +196,8 @@ def test_check_reads_any_3mf(data):
     with tempfile.TemporaryDirectory(prefix="moldgen-fuzz-") as tmp:
         (Path(tmp) / "work").mkdir()
         (Path(tmp) / "work" / "f.3mf").write_bytes(data)
-        o = F.run_cli("check 3mf", ["check", "--no-thickness", "f.3mf"], Path(tmp), outs=())
+        o = F.run_cli("check 3mf", ["check", "--no-thickness", "f.3mf"], Path(tmp), outs=(),
+                      report_marker="FAIL:")
     _check_outcome(o, data)
 
 

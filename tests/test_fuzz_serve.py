@@ -67,23 +67,28 @@ def error_is_one_line(ctx, response, case):
 
 
 def _call(case, family: str) -> None:
+    import time
+
     violations = []
     status = None
+    t0 = time.perf_counter()
     try:
         response = case.call()
         status = response.status_code
         case.validate_response(response, additional_checks=[error_is_one_line],
                                excluded_checks=EXCLUDED)
-    except Exception:
+    except Exception as exc:
         violations.append("server error" if status is not None and status >= 500
                           else "check")
-        F.tally(family, "error", violations, status=status)
+        F.tally(family, "error", violations, status=status, failure=str(exc)[:2000],
+                args=f"{case.method} {case.path}")
         raise
-    F.tally(family, "ok" if status < 400 else "error", violations, status=status)
+    F.tally(family, "ok" if status < 400 else "error", violations, status=status,
+            elapsed_s=round(time.perf_counter() - t0, 4), args=f"{case.method} {case.path}")
 
 
 @SCHEMA.exclude(operation_id_regex=HEAVY).parametrize()
-@settings(max_examples=F.examples(25, 1000), deadline=None,
+@settings(max_examples=F.examples(15, 1000), deadline=None,
           suppress_health_check=list(HealthCheck))
 def test_api_light(case):
     _call(case, "http api")

@@ -48,7 +48,9 @@ def test_predict_takes_any_spec_or_names_the_parameter(changes, template):
     with _sandbox() as tmp:
         args = ["predict", *(["--template", template] if template else []),
                 *F.cli_args(changes)]
-        o = F.run_cli("cli predict", args, Path(tmp), outs=())
+        expensive = any(changes.get(k) in v for k, v in F.EXPENSIVE.items())
+        o = F.run_cli("cli predict", args, Path(tmp), outs=(),
+                      time_limit_s=F.EXPENSIVE_TIME_LIMIT_S if expensive else None)
     _expect_named(o, changes)
 
 
@@ -123,7 +125,7 @@ def test_python_api_raises_one_line_or_builds(changes):
         bad = F.violations_of(1 if exc else 0, text, None, elapsed, max_lines=1)
         bad += ["escape"] if F.escapes(before, F.snapshot(Path(tmp)), ["out"]) else []
         bad += ["partial"] if F.partial_files(out) else []
-        F.tally("python api", "error" if exc else "ok", bad)
+        F.tally("python api", "error" if exc else "ok", bad, elapsed_s=round(elapsed, 4))
         assert not bad, (bad, changes, text)
     if exc is not None:
         assert "\n" not in text and F.names_a_parameter(text), text

@@ -43,9 +43,13 @@ assert not set(_SCHEMA) & {TEMPLATE_KEY, *BUILD_KEYS}, "a spec field shadows a r
 def _coerce(name: str, text: str) -> Any:
     """A query-string value as the field's type (JSON bodies arrive typed)."""
     f = _SCHEMA[name]
-    if f.type in ("float", "int"):
+    if f.type == "int":  # as the CLI's integer options: '3', not '3.0' (issue 27)
+        if not re.fullmatch(r"[+-]?\d{1,20}", text.strip()):
+            raise SpecError(f.cli, text, f"a whole number in {f.range}")
+        return int(text)
+    if f.type == "float":
         try:
-            return int(text) if f.type == "int" and re.fullmatch(r"[+-]?\d+", text) else float(text)
+            return float(text)
         except ValueError:
             raise SpecError(f.cli, text, f"a number in {f.range}") from None
     if f.type == "bool":

@@ -37,12 +37,29 @@ def _field_schema(f) -> dict[str, Any]:
             s["enum"] = list(inputs.SERVED_PROFILES)
         elif f.choices:
             s["enum"] = list(f.choices)
-        if f.name == "name":  # the spec's name rule, or empty
-            s["pattern"] = f"^(|{inputs.NAME_RE.pattern})$"
-            s["maxLength"] = 64
+        pattern = _metadata(f.name).get("pattern")
+        if pattern is not None:  # the field's rule (the name rule), or empty
+            s["pattern"] = f"^(|{pattern.pattern})$"
+            s["maxLength"] = _max_length(pattern.pattern)
     s["nullable"] = True  # null: the field's default (or the template's), as if absent
     s["description"] = f.help
     return s
+
+
+def _metadata(name: str) -> dict:
+    import dataclasses
+
+    from moldgen.spec import DesignSpec
+
+    return dict(next(f.metadata for f in dataclasses.fields(DesignSpec) if f.name == name))
+
+
+def _max_length(pattern: str) -> int | None:
+    """1 + n of a ``[first][rest]{0,n}`` pattern (the name rule's 64)."""
+    import re
+
+    m = re.search(r"\{0,(\d+)\}$", pattern)
+    return 1 + int(m.group(1)) if m else None
 
 
 def _fields() -> dict[str, dict]:
