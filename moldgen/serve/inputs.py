@@ -16,17 +16,18 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from moldgen import spec as _spec
 from moldgen.errors import SpecError
 from moldgen.parts import PART_KEYS, PARTS
 from moldgen.schema import spec_schema
 from moldgen.spec import (FIELD_NAMES, PROFILE_NAMES, TEMPLATES, DesignSpec, load_template,
                           spec_from_mapping)
 
-#: Strain profiles the server evaluates (no file, no FE inside a predict).
+#: Strain profiles the server evaluates (no file).
 SERVED_PROFILES = PROFILE_NAMES   # every named profile (simulated: from the prediction's own FE)
-#: A design name becomes file names and the zip's folder: a plain stem only.
-NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,63}")
-NAME_RULE = "letters, digits, '.', '_' or '-' (1-64, not starting with '.' or '-'), or empty"
+#: A design name becomes file names and the zip's folder: the spec's one name rule (the
+#: ``name`` field's metadata; DesignSpec checks it for the CLI, the API and the server alike).
+NAME_RE, NAME_RULE = _spec.NAME_RE, _spec.NAME_RULE
 #: Keys a request may add to the spec fields: the base template, and for /api/build the build
 #: options that moldgen build takes as flags (--slice is not served: it needs CuraEngine).
 TEMPLATE_KEY = "template"
@@ -42,9 +43,13 @@ assert not set(_SCHEMA) & {TEMPLATE_KEY, *BUILD_KEYS}, "a spec field shadows a r
 def _coerce(name: str, text: str) -> Any:
     """A query-string value as the field's type (JSON bodies arrive typed)."""
     f = _SCHEMA[name]
-    if f.type in ("float", "int"):
+    if f.type == "int":  # as the CLI's integer options: '3', not '3.0' (issue 27)
+        if not re.fullmatch(r"[+-]?\d{1,20}", text.strip()):
+            raise SpecError(f.cli, text, f"a whole number in {f.range}")
+        return int(text)
+    if f.type == "float":
         try:
-            return int(text) if f.type == "int" and re.fullmatch(r"[+-]?\d+", text) else float(text)
+            return float(text)
         except ValueError:
             raise SpecError(f.cli, text, f"a number in {f.range}") from None
     if f.type == "bool":
@@ -85,10 +90,6 @@ def spec_from_request(data: Any, extra_keys: tuple[str, ...] = ()) -> tuple[Desi
     if "profile" in data and data["profile"] not in SERVED_PROFILES:
         raise SpecError("--profile", _short(data["profile"]), "one of " + ", ".join(SERVED_PROFILES)
                         + " (moldgen serve reads no files)")
-    if "name" in data:
-        name = data["name"]
-        if not isinstance(name, str) or (name and not NAME_RE.fullmatch(name)):
-            raise SpecError("--name", _short(name), NAME_RULE)
     if template is not None:
         if template not in TEMPLATES:
             raise SpecError("--template", _short(template), "one of " + ", ".join(TEMPLATES))
