@@ -27,7 +27,7 @@ OUT = ROOT / "docs" / "simulate-validation.md"
 BEGIN = "<!-- BEGIN stability table (docs/make_stability_table.py) -->"
 END = "<!-- END stability table -->"
 CONSTRUCTIONS = (("unreinforced", dict(strain_limiter="none")),
-                 ("full paper sheet", dict()),
+                 ("full paper sheet", dict(sheet_petals=0)),
                  ("paper, 6 petals", dict(sheet_petals=6)),
                  ("paper, 8 petals", dict(sheet_petals=8)),
                  ("paper, 12 petals", dict(sheet_petals=12)))
