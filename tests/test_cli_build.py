@@ -125,8 +125,9 @@ def test_preview_writes_both_pictures(tmp_path):
     import xml.etree.ElementTree as ET
 
     out = tmp_path / "p"
-    res = run("--template", "gripper", "--parts", "top", "--format", "stl", "--tolerance", "0.2",
-              "--out", str(out), "--preview")
+    args = ["--template", "gripper", "--parts", "top", "--format", "stl", "--tolerance", "0.2",
+            "--out", str(out), "--preview"]
+    res = CliRunner().invoke(main, ["build", *args])   # verified: the profile as built
     assert res.exit_code == 0, res.output
     assert "preview_layout.svg" in res.output
     for name in ("preview_layout.svg", "preview_profile.svg"):
@@ -134,6 +135,14 @@ def test_preview_writes_both_pictures(tmp_path):
         assert root.tag.endswith("svg")
         drawn = [e for e in root.iter() if e.tag.split("}")[-1] in ("path", "polyline", "polygon")]
         assert drawn, f"{name} draws nothing"
+    rep = json.loads((out / "report.json").read_text())
+    assert f"φ = {rep['prediction']['phi_deg']:.1f}°, as built" in (out / "preview_profile.svg"
+                                                                   ).read_text()
+    # --no-verify: no headline, and the plate tiers are invalid with the petal sheet: the
+    # picture draws no curve of an invalid tier
+    res = run(*args[:-3], "--out", str(tmp_path / "q"), "--preview")
+    assert res.exit_code == 0, res.output
+    assert "no profile" in (tmp_path / "q" / "preview_profile.svg").read_text()
 
 
 def test_paper_construction_domes_the_other_way_and_says_so(tmp_path):
