@@ -239,3 +239,22 @@ def test_a_mesh_the_kernel_rejects_is_a_geometry_error_naming_the_part():
     f = np.array([[0, 1, 2], [0, 1, 3]])
     with pytest.raises(GeometryError, match=r"'pin'.*kernel status after mesh import"):
         K.from_arrays(v, f, "pin", "mesh import")
+
+
+def test_3mf_prediction_metadata_reads_clean_in_lib3mf_strict_mode():
+    """The design's as-built prediction as namespaced <metadata> (3MF core specification:
+    names outside the well-known set are namespace-qualified): lib3mf's strict reader takes it
+    without a warning and gives back each name, namespace and value."""
+    from moldgen import threemf
+
+    meta = {"phi_deg": "4.0622", "condition": "4 mL", "cavity_volume_ml": "1.8000"}
+    data = export.threemf_bytes(_objects(), title="gripper", metadata=meta)
+    lib3mf, model, warnings = _lib3mf_strict(data)
+    assert warnings == []
+    group = model.GetMetaDataGroup()
+    got = {group.GetMetaData(i).GetName(): (group.GetMetaData(i).GetNameSpace(),
+                                            group.GetMetaData(i).GetValue())
+           for i in range(group.GetMetaDataCount())}
+    for k, v in meta.items():
+        assert got[k] == (threemf.MOLDGEN_NS, v)
+    assert got["Title"] == ("", "gripper")
