@@ -47,6 +47,36 @@ LOG_DIR = REPO / "out"
 VIOLATIONS = ("traceback", "hang", "memory", "escape", "partial", "lines", "long line")
 
 
+#: What the suites found while they were written, and the input that showed it (static text:
+#: the history of the fixes; the tables above are this run's).
+FOUND = (
+    "`build --name ../../escape`, `--name a/b`, a 300-character name: FileNotFoundError / "
+    "OSError 36 -> the spec's one name rule (moldgen.spec.NAME_RE), for CLI, API and serve.",
+    "a design TOML with a 5000-digit integer: ValueError (int digit limit) -> `--R = <integer "
+    "of 5000 digits> is invalid: allowed [1, 1000] mm` (moldgen.tomlfile).",
+    "`profile = 5` in a design TOML: AttributeError -> text fields must be text.",
+    "`--Ef 5e-324 --Es 5e-324`: ZeroDivisionError; `--hs 1e-300`: NaN -> layer floor 1e-4 mm, "
+    "modulus floor 1e-3 kPa.",
+    "`R = 10**400` through the Python API: OverflowError -> a range error.",
+    "a 3MF that inflates to 2 GiB: MemoryError under a 1 GiB limit -> refused from the ZIP "
+    "directory before inflating; DTDs (billion laughs, XXE) refused; a damaged deflate stream "
+    "(zlib.error) or an encrypted entry (RuntimeError) -> one line.",
+    "a coupon/actuator CSV with a 200,000-character field: csv.Error traceback -> one line; "
+    "long or control-character headers (\\x1e) are shown abbreviated and escaped (coupon "
+    "and --profile CSV).",
+    "a material.toml constant of 400 digits: TypeError / OverflowError -> one line.",
+    "`POST /api/predict` with a template and a name: 500 (load_template got two 'name's).",
+    "405 responses without `Allow`; `Allow` missing DELETE on /api/simulate/{job}; "
+    "`/api/parts?n_assistors=0.0` accepted -> fixed (schemathesis).",
+    "a full disk while writing: OSError traceback -> one line naming the file, nothing left; "
+    "kill -9 during the writes left staging files forever -> removed by the next build.",
+    "a stopped `moldgen serve` that had run a simulation left its `pymp-*` folder in TMPDIR "
+    "(uvicorn re-raises SIGTERM, so atexit never ran) -> removed at shutdown.",
+    "`predict --model large --rin 5e-324`: a one-line error naming no option -> names "
+    "`--model large`.",
+)
+
+
 def _env(**extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("HYPOTHESIS_PROFILE", "CI")}
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), str(REPO / "tests"),
@@ -338,6 +368,8 @@ def main() -> int:
                 f"- the server's TMPDIR once idle: {s['tmp_idle'] or 'empty'} (`pymp-*` is the "
                 f"forkserver's socket folder); after the server stopped: "
                 f"{s['tmp_left'] or 'empty'}.", ""]
+    doc += ["## Defects these suites found (fixed with issue 27)", "",
+            *[f"- {d}" for d in FOUND], ""]
     text = "\n".join(doc).rstrip() + "\n"
     print(text)
     if args.write:

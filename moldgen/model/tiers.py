@@ -24,9 +24,14 @@ def extra_tiers(spec, profile, tiers, r_mm: np.ndarray) -> tuple[dict[str, Any],
     warnings: list[str] = []
     large = None
     if "large" in tiers:
-        from moldgen.model.large import solve_large
+        from moldgen.model.large import LargeModelError, solve_large
 
-        large = solve_large(spec, profile)
+        try:
+            large = solve_large(spec, profile)
+        except LargeModelError as exc:  # name the option that asked for it (issue 27: a
+            raise LargeModelError(       # 5e-324 cut-out ratio made the Jacobian singular)
+                f"--model large: {str(exc).rstrip('.')}; --model composite (the linear plate) still answers "
+                "for this design") from None
         out["phi_deg_large"] = large.phi_deg
         out["dome_height_mm_large"] = large.dome_height_mm
         out["cavity_volume_ml_large"] = large.cavity_volume_ml
