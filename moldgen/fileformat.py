@@ -140,6 +140,8 @@ def _model_problem(part: str, xml: bytes) -> str | None:
         parser.Parse(xml, True)
     except pyexpat.ExpatError as exc:
         return f"is a 3MF whose model part {part} is not well-formed XML ({exc})"
+    except LookupError as exc:  # <?xml ... encoding="U-F-8"?>: expat looks the codec up
+        return f"is a 3MF whose model part {part} declares an unknown encoding ({exc})"
     except _Doctype:
         return (f"is a 3MF whose model part {part} declares a DTD (<!DOCTYPE>), which 3MF "
                 "(an OPC package) does not allow; refused before any entity is expanded")

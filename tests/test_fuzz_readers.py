@@ -152,7 +152,8 @@ def threemf_bytes(draw) -> bytes:
     if kind == "no-model":
         return _3mf(b"<missing>", {"3D/readme.txt": b"hello"})
     if kind == "bad-xml":
-        return _3mf(draw(st.sampled_from([b"", b"<model>", b"<<<", b"\xff\xfe", b"<a></b>"])))
+        return _3mf(draw(st.sampled_from([b"", b"<model>", b"<<<", b"\xff\xfe", b"<a></b>",
+                                          b'<?xml version="1.0" encoding="U-F-8"?><model/>'])))
     if kind == "laughs":
         return _3mf(LAUGHS)
     if kind == "xxe":
