@@ -21,6 +21,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import resource
 import sys
 import time
@@ -335,6 +336,10 @@ def out_of_own_range(changes: dict[str, Any], *, numeric_only: bool = False,
         if md.get("range") is not None:
             if api and (isinstance(v, bool) or not isinstance(v, (int, float))):
                 bad.append(md["cli"])
+                continue
+            if not api and f.type in ("int", int) and not re.fullmatch(r"[+-]?\d+",
+                                                                    cli_text(v)):
+                bad.append(md["cli"])  # click's integer type refuses '-0.0' before the spec
                 continue
             try:
                 x = float(v)
