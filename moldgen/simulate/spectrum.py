@@ -10,8 +10,11 @@ import numpy as np
 SCAN_INVERSE_ITERATIONS = 8
 
 
-def factor_inertia(K):
-    """(negative pivots, solve) of one LDL^T of the symmetric K (see :func:`inertia`)."""
+def _pivots(K):
+    """(pivots, solve) of one LDL^T of the symmetric sparse K without pivoting under a
+    fill-reducing symmetric ordering: QDLDL (AMD ordering; D of its factors) or, without qdldl
+    or on a zero pivot, SuperLU with diag_pivot_thresh = 0 in symmetric mode (the pivots are
+    U's diagonal)."""
     from scipy.sparse import triu
     from scipy.sparse.linalg import splu
 
@@ -23,14 +26,20 @@ def factor_inertia(K):
             f = qd.Solver(triu(K, format="csc"), upper=True)
             d = f.factors()[1]
             if np.all(np.isfinite(d)) and np.all(d != 0):
-                return int(np.sum(d < 0)), f.solve
+                return d, f.solve
         except (ValueError, RuntimeError):
             pass
     lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
               options=dict(SymmetricMode=True))
     if not np.array_equal(lu.perm_r, lu.perm_c):
         raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
-    return int(np.sum(lu.U.diagonal() < 0)), lu.solve
+    return lu.U.diagonal(), lu.solve
+
+
+def factor_inertia(K):
+    """(negative pivots, solve) of one LDL^T of the symmetric K (see :func:`inertia`)."""
+    d, solve = _pivots(K)
+    return int(np.sum(d < 0)), solve
 
 
 def nearest_eigenvalue(K, solve, nu_free: int, iters: int | None = None) -> float:
@@ -47,28 +56,9 @@ def nearest_eigenvalue(K, solve, nu_free: int, iters: int | None = None) -> floa
 
 
 def inertia(K) -> tuple[int, int]:
-    """(negative, positive) pivot counts of a symmetric sparse K by an LDL^T without pivoting
-    under a fill-reducing symmetric ordering: QDLDL (AMD ordering; D of its factors) or, without
-    qdldl or on a zero pivot, SuperLU with diag_pivot_thresh = 0 in symmetric mode (the pivots
-    are U's diagonal). Sylvester's law makes the counts K's inertia."""
-    from scipy.sparse import triu
-    from scipy.sparse.linalg import splu
-
-    from moldgen.simulate.fe import _qdldl
-
-    qd = _qdldl()
-    if qd is not None:
-        try:
-            d = qd.Solver(triu(K, format="csc"), upper=True).factors()[1]
-            if np.all(np.isfinite(d)) and np.all(d != 0):
-                return int(np.sum(d < 0)), int(np.sum(d > 0))
-        except (ValueError, RuntimeError):
-            pass
-    lu = splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-              options=dict(SymmetricMode=True))
-    if not np.array_equal(lu.perm_r, lu.perm_c):
-        raise np.linalg.LinAlgError("the factorisation pivoted: no inertia")
-    d = lu.U.diagonal()
+    """(negative, positive) pivot counts of a symmetric sparse K by one LDL^T (:func:`_pivots`);
+    Sylvester's law makes the counts K's inertia."""
+    d, _ = _pivots(K)
     return int(np.sum(d < 0)), int(np.sum(d > 0))
 
 
