@@ -18,8 +18,6 @@ from typing import Any, Callable
 
 from moldgen import constants as C
 
-#: The paper's actuation pressure, kPa: the spec's default working pressure.
-from moldgen.spec import DEFAULT_WORKING_PRESSURE_KPA as WORKING_PRESSURE_KPA  # noqa: E402
 #: The paper's reference input volume (Fig 2-3 DIC at 4 mL), mL.
 REFERENCE_VOLUME_ML = C.SIM_PROFILE_VOLUME_ML
 #: The envelope's strain limit: an actuator in use whose roof or floor stretches past 100 %
@@ -117,14 +115,6 @@ class AsBuilt:
                 "working_pressure_kpa": self.working_pressure_kpa, "material": self.material,
                 "construction": self.construction, "elapsed_s": self.elapsed_s,
                 "notes": list(self.notes), "stability": self.stability}
-
-    def summary(self) -> str:
-        """One line for the build summary."""
-        pts = ", ".join(f"{p.label}: phi {p.phi_deg:+.1f} deg at {p.pressure_kpa:.3g} kPa"
-                        for p in self.points)
-        return (f"as built ({self.construction}): {self.convex_face} face convex; {pts}; "
-                f"envelope to {self.envelope.max_pressure_kpa:.3g} kPa "
-                f"({self.envelope.limited_by})")
 
 
 def _point(label: str, step) -> VerdictPoint:
