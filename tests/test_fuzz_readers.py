@@ -183,22 +183,22 @@ def _check_outcome(o: F.Outcome, data: bytes) -> None:
 @settings(max_examples=F.examples(40), **FUZZ)
 @given(data=stl_bytes())
 def test_check_reads_any_stl(data):
-    with tempfile.TemporaryDirectory(prefix="moldgen-fuzz-") as tmp:
-        (Path(tmp) / "work").mkdir()
-        (Path(tmp) / "work" / "f.stl").write_bytes(data)
-        o = F.run_cli("check stl", ["check", "--no-thickness", "f.stl"], Path(tmp), outs=(),
-                      report_marker="FAIL:")
-    _check_outcome(o, data)
+    _check_file("stl", data)
 
 
 @settings(max_examples=F.examples(40), **FUZZ)
 @given(data=threemf_bytes())
 def test_check_reads_any_3mf(data):
+    _check_file("3mf", data)
+
+
+def _check_file(ext: str, data: bytes) -> None:
+    """``moldgen check f.EXT`` on ``data`` through the oracle."""
     with tempfile.TemporaryDirectory(prefix="moldgen-fuzz-") as tmp:
         (Path(tmp) / "work").mkdir()
-        (Path(tmp) / "work" / "f.3mf").write_bytes(data)
-        o = F.run_cli("check 3mf", ["check", "--no-thickness", "f.3mf"], Path(tmp), outs=(),
-                      report_marker="FAIL:")
+        (Path(tmp) / "work" / f"f.{ext}").write_bytes(data)
+        o = F.run_cli(f"check {ext}", ["check", "--no-thickness", f"f.{ext}"], Path(tmp),
+                      outs=(), report_marker="FAIL:")
     _check_outcome(o, data)
 
 
