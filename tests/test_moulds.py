@@ -46,7 +46,9 @@ def assert_mould_invariants(spec, check_subtraction=True):
     _, _, _, k0 = lay.spiral_frame(0.0)
     bound = abs(lay.tan_theta) * lay.width ** 3 * float(k0) * lay.spiral_length / 12
     simple = lay.spiral_volume_simple + lay.inlet_volume
-    assert rel(ch, simple) < VOLUME_RTOL + bound / simple
+    if spec.draft == 0.0:   # the simple formula has no draft term (the exact integral has:
+        # R = 15, theta = 0, draft 3 deg: CSG 1082.015 mm^3, exact 1082.021, simple 1084.413)
+        assert rel(ch, simple) < VOLUME_RTOL + bound / simple
     if check_subtraction:  # an independent cavity measurement: fill minus mould
         tc, bc = top.cavity, bot.cavity
         sub = cast_by_subtraction(spec, top.solid, tc["floor_z_mm"], tc["fill_z_mm"],
