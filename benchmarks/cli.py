@@ -79,9 +79,10 @@ def phase_worker(template: str, out_dir: str, modules_file: str) -> None:
 
     import moldgen.model
     from moldgen import build as B
-    from moldgen import checks, export
+    from moldgen.files import checks
+    from moldgen.files import export
     from moldgen.geometry import assistor, fins, kernel, layout, moulds, nest
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     wrap(layout, "layout_from_spec", "spec + channel layout (numpy)")
     wrap(moldgen.model, "predict", "model (closed form)")

@@ -59,7 +59,7 @@ BVP_MAX_NODES = 20_000
 
 
 def _specs():
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     return [(label, DesignSpec(**kw)) for label, kw in CASES]
 
@@ -106,7 +106,7 @@ def mp_reference(spec, dps: int = 30) -> dict[str, float] | None:
         import mpmath
     except ImportError:
         return None
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     mp = mpmath.mp
     old = mp.dps
@@ -174,7 +174,7 @@ def routes(spec):
     from moldgen.model import bvp
     from moldgen.model import closed_form as cf
     from moldgen.model import quadrature as quad
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     prof = profile_for_spec(spec)
     seg = prof.segments(spec.rin)
@@ -295,7 +295,7 @@ def bench_throughput(quick: bool = False) -> str:
 
     from moldgen.model import predict, predict_many
     from moldgen.model.vectorised import throughput
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     n = 200_000 if quick else 1_000_000
     rows = []

@@ -38,8 +38,8 @@ BAND = 0.05
 def _imports():
     from moldgen.model import fe
     from moldgen.model.api import predict_profile
-    from moldgen.profiles import profile_for_spec
-    from moldgen.spec import DesignSpec, load_template
+    from moldgen.spec.profiles import profile_for_spec
+    from moldgen.spec.designspec import DesignSpec, load_template
     return fe, predict_profile, profile_for_spec, DesignSpec, load_template
 
 

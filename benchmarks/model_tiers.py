@@ -35,7 +35,7 @@ QUANT = ("phi_deg", "dome_height_mm", "cavity_volume_ml")
 
 
 def _spec(name: str, **kw):
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     return load_template(name, **kw)
 
@@ -55,7 +55,7 @@ def _rel(a: float, b: float) -> float:
 def ladder(quick: bool) -> None:
     from moldgen.model import predict
     from moldgen.model.large import solve_large
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     solve_fe = _fe()
     rows, err_rows = [], []
@@ -98,8 +98,8 @@ def ladder(quick: bool) -> None:
 def random_profiles(quick: bool) -> None:
     from moldgen.model import predict_profile
     from moldgen.model.large import solve_large
-    from moldgen.profiles import Profile
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.profiles import Profile
+    from moldgen.spec.designspec import DesignSpec
 
     rng = np.random.default_rng(12)
     n = 6 if quick else 20
@@ -125,7 +125,7 @@ def random_profiles(quick: bool) -> None:
 def band_map(quick: bool) -> float:
     from moldgen.model import predict_profile
     from moldgen.model.large import solve_large
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     strains = (0.02, 0.05, 0.1, 0.2, 0.3) if not quick else (0.05, 0.2)
     h_over_r = (0.1, 0.2, 0.26, 0.33, 0.43) if not quick else (0.26, 0.33)

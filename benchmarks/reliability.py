@@ -51,9 +51,9 @@ VIOLATIONS = ("traceback", "hang", "memory", "escape", "partial", "lines", "long
 #: the history of the fixes; the tables above are this run's).
 FOUND = (
     "`build --name ../../escape`, `--name a/b`, a 300-character name: FileNotFoundError / "
-    "OSError 36 -> the spec's one name rule (moldgen.spec.NAME_RE), for CLI, API and serve.",
+    "OSError 36 -> the spec's one name rule (moldgen.spec.designspec.NAME_RE), for CLI, API and serve.",
     "a design TOML with a 5000-digit integer: ValueError (int digit limit) -> `--R = <integer "
-    "of 5000 digits> is invalid: allowed [1, 1000] mm` (moldgen.tomlfile).",
+    "of 5000 digits> is invalid: allowed [1, 1000] mm` (moldgen.spec.tomlfile).",
     "`profile = 5` in a design TOML: AttributeError -> text fields must be text.",
     "`--Ef 5e-324 --Es 5e-324`: ZeroDivisionError; `--hs 1e-300`: NaN -> layer floor 1e-4 mm, "
     "modulus floor 1e-3 kPa.",

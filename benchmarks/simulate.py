@@ -56,7 +56,7 @@ TARGET_SOLVE_S, TARGET_PROCESS_S, TARGET_SWEEP_S = 0.7, 1.5, 4.0
 
 _PROBE = r"""
 import json, sys, dataclasses, time
-from moldgen.spec import load_template
+from moldgen.spec.designspec import load_template
 from moldgen.simulate.run import simulate
 spec = dataclasses.replace(load_template("swimmer"), strain_limiter=sys.argv[1])
 h = float(sys.argv[2])
@@ -369,7 +369,7 @@ def felupe_side_by_side(pressure: float, h: float, increments: int = 8,
     from moldgen.simulate.material import material
     from moldgen.simulate.run import simulate
     from moldgen.simulate.section import mesh_section, section_from_spec
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = dataclasses.replace(load_template("swimmer"), strain_limiter="none")
     sec = section_from_spec(spec)
@@ -484,7 +484,7 @@ def main() -> None:
     ap.add_argument("--no-felupe", action="store_true")
     args = ap.parse_args()
     from moldgen import constants as C
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = load_template("swimmer")
     print(machine())

@@ -361,7 +361,7 @@ def main(argv=None):
                     help="the last pressure, kPa (default 0.9 of the predicted critical one)")
     a = ap.parse_args(argv)
     from moldgen.simulate.section import section_from_spec
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     kw = {} if a.strain_limiter is None else {"strain_limiter": a.strain_limiter}
     spec = load_template(a.template, **kw)

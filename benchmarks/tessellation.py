@@ -40,7 +40,7 @@ TEMPLATES = ("swimmer", "adhesion", "gripper")
 
 
 def template_spec(name: str, tol: float):
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = load_template(name)
     # draft 0: the deviations measured are those of vertical walls from their true curves
@@ -72,7 +72,7 @@ def build_parts(spec, lay, parts):
 
 def export_and_check(built):
     from moldgen import build as B
-    from moldgen import export
+    from moldgen.files import export
 
     from moldgen.geometry import fins
 
@@ -126,10 +126,10 @@ def rib_deviation(lay) -> float:
     from scipy.spatial import cKDTree
 
     from moldgen import constants as C
-    from moldgen.geometry import layout as L
+    from moldgen.geometry import sweep as S
 
-    sec = L.rib_sections(lay, embed=C.CSG_OVERLAP_MM)
-    n_sp = len(L._spiral_params(lay))
+    sec = S.rib_sections(lay, embed=C.CSG_OVERLAP_MM)
+    n_sp = len(S._spiral_params(lay))
     s = sec[:n_sp]  # (n, 4, 3) spiral sections only
     pts = [s[:, j, :2] for j in range(4)]
     pts += [0.5 * (s[1:, j, :2] + s[:-1, j, :2]) for j in range(4)]
@@ -326,7 +326,7 @@ def main(argv=None) -> int:
     ap.add_argument("--svg", default=str(REPO / "docs" / "tessellation.svg"))
     args = ap.parse_args(argv)
     from moldgen import constants as C
-    from moldgen.spec import DEFAULT_CHORD_TOL_MM
+    from moldgen.spec.designspec import DEFAULT_CHORD_TOL_MM
 
     t0 = time.perf_counter()
     rows = sweep(args.quick)

@@ -31,7 +31,7 @@ def workloads():
     from moldgen.geometry import assistor, moulds
     from moldgen.geometry import kernel as K
     from moldgen.geometry.layout import layout_from_spec
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = load_template("gripper")
     top = K.float32_arrays(moulds.top_mould(spec, layout_from_spec(spec)).solid)
@@ -86,7 +86,7 @@ def read_lib3mf(data):
 
 
 def import_times(rounds: int) -> dict[str, float]:
-    cmds = {"numpy": "import numpy", "stdlib writer": "import numpy, moldgen.threemf, pyexpat",
+    cmds = {"numpy": "import numpy", "stdlib writer": "import numpy, moldgen.files.threemf, pyexpat",
             "lib3mf": "import numpy, lib3mf; lib3mf.Wrapper()"}
     times = {k: [] for k in cmds}
     for _ in range(rounds):
@@ -100,7 +100,7 @@ def import_times(rounds: int) -> dict[str, float]:
 
 def main(argv=None) -> int:
     quick = "--quick" in (argv if argv is not None else sys.argv[1:])
-    from moldgen import threemf
+    from moldgen.files import threemf
 
     try:
         import lib3mf  # noqa: F401
@@ -140,7 +140,7 @@ def main(argv=None) -> int:
         best = min(e2e, key=e2e.get)
         print(f"3MF writer: gripper end to end (import + write + read back) stdlib "
               f"{fmt_time(e2e['stdlib writer'])}, lib3mf {fmt_time(e2e['lib3mf'])}: "
-              f"faster is {best}; moldgen uses the stdlib writer (moldgen/threemf.py)")
+              f"faster is {best}; moldgen uses the stdlib writer (moldgen/files/threemf.py)")
     else:
         print("3MF writer: lib3mf not installed, only the stdlib writer measured")
     return 0

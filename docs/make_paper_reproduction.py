@@ -21,10 +21,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from moldgen import __version__  # noqa: E402
-from moldgen import profiles as P  # noqa: E402
+from moldgen.spec import profiles as P  # noqa: E402
 from moldgen.model import bvp, predict, predict_profile  # noqa: E402
 from moldgen.model import closed_form as cf  # noqa: E402
-from moldgen.spec import DesignSpec as _DesignSpec  # noqa: E402
+from moldgen.spec.designspec import DesignSpec as _DesignSpec  # noqa: E402
 
 #: The paper's model is the paper's construction (no sheet in the strain-limiting layer): the
 #: plate-model sections reproduce it as written; the default construction (a paper sheet) is
@@ -148,7 +148,7 @@ def _devices(w) -> None:
     from moldgen import constants as C
     from moldgen.cli.options import template_path
     from moldgen.model.loads import ADHESION_TRAPPED_VOLUME_ML
-    from moldgen.spec import load_toml, spec_from_mapping
+    from moldgen.spec.designspec import load_toml, spec_from_mapping
 
     def tmpl(name: str, **kw):
         d = load_toml(str(template_path(name)))

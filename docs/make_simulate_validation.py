@@ -24,7 +24,7 @@ from moldgen import __version__  # noqa: E402
 from moldgen import constants as C  # noqa: E402
 from moldgen.simulate.material import DEFAULT_MATERIAL  # noqa: E402
 from moldgen.simulate.run import simulate  # noqa: E402
-from moldgen.spec import DesignSpec  # noqa: E402
+from moldgen.spec.designspec import DesignSpec  # noqa: E402
 
 OUT = ROOT / "docs" / "simulate-validation.md"
 SWIMMER = DesignSpec(R=38.0, h_s=9.0, h_f=1.0, h_c=5.0, theta=0.0, name="paper-disk")
@@ -107,7 +107,7 @@ def section5() -> list[str]:
     """Adhesion holding force at 40 kPa (paper Fig 4f) from the simulated cavity."""
     from moldgen.model.large import laminate
     from moldgen.model.loads import adhesion_linear
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     lines = ["## 5. Adhesion force at 40 kPa (paper Fig 4f: > 10 N, roughly doubling from theta "
              "= 0 to 3 deg)", "",
@@ -145,7 +145,7 @@ def main() -> None:
         "R = 38, h_s = 9, h_f = 1, h_c = 5 mm, channel 3 mm wide, 2 mm walls, 3 mm margins, "
         f"bond film {C.BOND_FILM_MM} mm; the spiral as concentric rings. Construction: the "
         "default (a printer-paper sheet, E*t = 400 N/mm, laid on the cured strain-limiting "
-        "layer in the bond film: moldgen.construction), beside the paper as written "
+        "layer in the bond film: moldgen.spec.construction), beside the paper as written "
         "(`--strain-limiter none`).",
         "",
         "Sign convention: phi > 0 and dome height > 0 mean the paper's doming (top face convex, "

@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from moldgen.spec import load_template  # noqa: E402
+from moldgen.spec.designspec import load_template  # noqa: E402
 
 OUT = ROOT / "docs" / "simulate-validation.md"
 BEGIN = "<!-- BEGIN stability table (docs/make_stability_table.py) -->"

@@ -21,10 +21,10 @@ from moldgen.errors import MoldgenError, SpecError  # noqa: E402  (light: re-exp
 #: public name -> (module, attribute); ``build`` is the module :mod:`moldgen.build` itself,
 #: which is callable (``build(spec, out=...)``).
 _LAZY = {
-    "DesignSpec": ("moldgen.spec", "DesignSpec"),
-    "load_template": ("moldgen.spec", "load_template"),
-    "load_spec": ("moldgen.spec", "load_spec"),
-    "TEMPLATES": ("moldgen.spec", "TEMPLATES"),
+    "DesignSpec": ("moldgen.spec.designspec", "DesignSpec"),
+    "load_template": ("moldgen.spec.designspec", "load_template"),
+    "load_spec": ("moldgen.spec.designspec", "load_spec"),
+    "TEMPLATES": ("moldgen.spec.designspec", "TEMPLATES"),
     "predict": ("moldgen.prediction", "predict"),
     "DesignPrediction": ("moldgen.prediction", "DesignPrediction"),
     "build": ("moldgen.build", None),

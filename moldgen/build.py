@@ -11,7 +11,7 @@ the channel layout (numpy only), (2) check the analytic extents against the buil
 writing the binary STL bytes and reading them back the way a slicer does, (5) make every other
 file in memory from the same layout, prediction and meshes (3MF, casting sheet, plate, slicer
 estimates, pictures), (6) stage all files in the output directory and move them into place
-together (:class:`moldgen.export.Staging`), the report last.
+together (:class:`moldgen.files.export.Staging`), the report last.
 
 The module is callable: ``from moldgen import build; build(spec, out="out/x")`` is
 :func:`build` (``moldgen.build.build_design`` and the helpers stay importable from it).
@@ -30,12 +30,12 @@ from typing import Any, Mapping
 
 import moldgen
 from moldgen import constants as C
-from moldgen.construction import construction
+from moldgen.spec.construction import construction
 from moldgen.errors import SpecError
-from moldgen.parts import (FORMATS, PART_KEYS, PARTS, checked_3mf, copies, default_parts,
+from moldgen.files.parts import (FORMATS, PART_KEYS, PARTS, checked_3mf, copies, default_parts,
                            normalize_formats, normalize_parts, object_names)
 from moldgen.result import REPORT_NAME, BuildOptions, BuildResult, PartResult
-from moldgen.spec import FIELD_NAMES, DesignSpec
+from moldgen.spec.designspec import FIELD_NAMES, DesignSpec
 
 #: Cast and channel volume must match the analytic value this closely (mould issue).
 VOLUME_RTOL = 2e-3
@@ -73,7 +73,7 @@ def as_options(options: BuildOptions | None = None, **fields: Any) -> BuildOptio
 # --- up to date -----------------------------------------------------------------------------
 def read_report(out_dir: str | os.PathLike) -> dict | None:
     """The report in ``out_dir`` as a dict, or None if there is none readable."""
-    from moldgen import export
+    from moldgen.files import export
 
     path = Path(out_dir) / REPORT_NAME
     if not path.is_file():
@@ -87,7 +87,7 @@ def read_report(out_dir: str | os.PathLike) -> dict | None:
 
 def manifest_intact(out_dir: str | os.PathLike, report: Mapping[str, Any] | None) -> bool:
     """Every file the report's manifest (``files``: name -> sha256) lists has that sha256."""
-    from moldgen import export
+    from moldgen.files import export
 
     return bool(report) and export.files_intact(Path(out_dir), report.get("files"))
 
@@ -188,14 +188,15 @@ def make_design(spec: DesignSpec, options: BuildOptions,
     ``options`` must be resolved (:meth:`BuildOptions.resolved`). ``previous``: the report
     this build replaces, whose slicer estimates of unchanged parts are kept.
     """
-    from moldgen import casting, export
+    from moldgen.fabrication import casting
+    from moldgen.files import export
     from moldgen.geometry.layout import layout_from_spec
 
     t_start = time.perf_counter()
     lay = layout_from_spec(spec)
     preflight(spec, options.parts, lay)
     if options.slice:
-        from moldgen import slicer
+        from moldgen.files import slicer
 
         slicer.find_slicer()  # no CuraEngine: say so before the CSG
     verdict = _start_verdict(spec, options)
@@ -215,7 +216,7 @@ def make_design(spec: DesignSpec, options: BuildOptions,
                  f"{VOLUME_RTOL:.1%} (coarse --tolerance?)" for p in parts
                  if p.cavity is not None
                  and abs(p.cast_mm3 / p.analytic_cast_mm3 - 1.0) > VOLUME_RTOL]
-    from moldgen.procedure import bench_for
+    from moldgen.fabrication.procedure import bench_for
 
     sheet, casting_data = casting.casting_files(spec, _cast_volumes(spec, lay, parts),
                                                 bench_for(spec, lay, prediction, parts,
@@ -224,19 +225,19 @@ def make_design(spec: DesignSpec, options: BuildOptions,
     files.update(sheet)
     extras: dict[str, Any] = {}
     if options.plate:
-        from moldgen import printprep
+        from moldgen.fabrication import printprep
 
         plate_files, extras["plate"] = printprep.plate(spec.name, parts)
         files.update(plate_files)
     if options.preview:
-        from moldgen import preview
+        from moldgen.fabrication import preview
 
         pictures = preview.preview_files(spec, lay, prediction.picture_input())
         files.update(pictures)
         extras["preview"] = dict(zip(("layout", "profile"), pictures))
     manifest = {name: export.sha256_bytes(data) for name, data in files.items()}
     if options.slice:
-        from moldgen import printprep
+        from moldgen.fabrication import printprep
 
         # the layer height that resolves the rib tops' theta gradient (report: channel)
         settings = {"layer_height": lay.layer_height()[0], **options.slice_settings}
@@ -255,7 +256,7 @@ def _part_files(spec: DesignSpec, options: BuildOptions, built: list, prediction
     ``(PartResult, {"stl": bytes, "svg": bytes})`` pairs: each part's STL, the fins' outline,
     the design's 3MF; the STL headers and the 3MF's metadata carry ``prediction``'s as-built
     headline."""
-    from moldgen import stl
+    from moldgen.files import stl
 
     names = file_names(spec, options.parts, options.formats)
     parts = tuple(dataclasses.replace(p, file=names.get(p.key, names.get("3mf")),
@@ -278,7 +279,7 @@ def _part_files(spec: DesignSpec, options: BuildOptions, built: list, prediction
 def write_result(result: BuildResult, out_dir: str | os.PathLike, stale=()) -> Path:
     """Write every file of ``result`` and its report into ``out_dir``, atomically; remove the
     files of ``stale`` (a previous manifest) this build no longer makes. Returns the report."""
-    from moldgen import export
+    from moldgen.files import export
 
     with export.Staging(Path(out_dir)) as st:
         for name, data in result.files.items():
@@ -303,7 +304,7 @@ def file_names(spec: DesignSpec, parts, formats) -> dict[str, str]:
 
 def _cast_volumes(spec: DesignSpec, lay, parts: tuple[PartResult, ...]) -> dict[str, float]:
     """Silicone per layer, mm^3: measured on the built mould, else the analytic value."""
-    from moldgen.casting import analytic_volumes_mm3
+    from moldgen.fabrication.casting import analytic_volumes_mm3
 
     vols = analytic_volumes_mm3(spec, lay)
     for p in parts:
@@ -315,13 +316,13 @@ def _cast_volumes(spec: DesignSpec, lay, parts: tuple[PartResult, ...]) -> dict[
 def _design_3mf(spec: DesignSpec, parts: tuple[PartResult, ...],
                 metadata=None) -> tuple[bytes, list[str]]:
     """The design's 3MF: every printed copy of every part as a named object, laid out on the
-    bed by the plate packer (:func:`moldgen.plate.arrange`): unrotated where they fit so, else
+    bed by the plate packer (:func:`moldgen.fabrication.plate.arrange`): unrotated where they fit so, else
     with quarter turns about z baked into the objects' vertices (as the plate does). Parts that
     do not fit one bed even so still get their 3MF, objects in a row for the slicer to arrange;
     ``--plate`` is the option that guarantees a printable single plate."""
     import numpy as np
 
-    from moldgen.plate import PLATE_SPACING_MM, PlateError, arrange, transform
+    from moldgen.fabrication.plate import PLATE_SPACING_MM, PlateError, arrange, transform
 
     objects = [(name, p) for p in parts for name in object_names(p.key, p.copies)]
     boxes = [(p.stats.bbox_min, p.stats.bbox_max) for _, p in objects]
@@ -355,7 +356,8 @@ def _design_3mf(spec: DesignSpec, parts: tuple[PartResult, ...],
 def _finish(solid, part: str, t0: float, genus: int = 0, **fields: Any
             ) -> tuple[PartResult, dict[str, bytes]]:
     """Float32 arrays, STL bytes, and every check (in memory and after the STL round trip)."""
-    from moldgen import checks, export
+    from moldgen.files import checks
+    from moldgen.files import export
     from moldgen.geometry import kernel as K
 
     key = PART_KEYS[part]
@@ -383,7 +385,7 @@ def _build_top(spec, lay):
 
 def _build_bottom(spec, lay):
     """The bottom mould and, for a design with a sheet, the sheet's 1:1 cutting outline."""
-    from moldgen import outline
+    from moldgen.fabrication import outline
     from moldgen.geometry import nest
 
     t0 = time.perf_counter()
@@ -467,7 +469,7 @@ def _start_verdict(spec: DesignSpec, options: BuildOptions):
 
     if options.material:
         load_material(options.material)  # a bad name or file fails here, before the CSG
-    from moldgen.procedure import stepped_phi
+    from moldgen.fabrication.procedure import stepped_phi
 
     def run():
         # the verdict, then the casting sheet's h_f sensitivity (one more 4 mL run)

@@ -85,7 +85,7 @@ class DesignPrediction:
 
     def picture_input(self) -> dict[str, Any] | None:
         """What the dome-profile picture draws: the as-built profile, else the plate model's
-        where its reported tier is valid, else nothing (moldgen.preview)."""
+        where its reported tier is valid, else nothing (moldgen.fabrication.preview)."""
         prof = self.profile()
         if prof is not None:
             return prof
@@ -175,6 +175,11 @@ class DesignPrediction:
                 "working_limited_by": self.working_limited_by or "reached"}
 
     # --- JSON ------------------------------------------------------------------------------
+    def to_json(self) -> dict[str, Any]:
+        """``moldgen predict --json`` and serve's ``/api/predict``: :meth:`to_dict` with the
+        spec."""
+        return {**self.to_dict(), "spec": self.spec.to_dict()}
+
     def to_dict(self, with_as_built: bool = True) -> dict[str, Any]:
         """report.json ``prediction`` / ``moldgen predict --json``: the headline with its
         condition, both points, the envelope, and the ``plate`` block (``with_as_built``: the
@@ -265,19 +270,29 @@ def plate_text(plate: dict) -> str:
     return f"{plate.get('label', PLATE_LABEL)}, misfit {plate.get('profile')}: " + "; ".join(parts)
 
 
-def plate_prediction(spec, *, as_built=None, tiers: tuple[str, ...] = ()):
-    """The plate model of ``spec``; a simulated misfit is read from ``as_built``'s own run
-    (its 4 mL step) where there is one, so one FE run serves both."""
-    from moldgen.model import predict_profile
-    from moldgen.profiles import profile_for_spec, resolved_profile_name
+def plate_profile(spec, *, as_built=None):
+    """The plate model's misfit profile of ``spec``. A simulated misfit is read from
+    ``as_built``'s own run (its 4 mL step) where there is one, so one FE run serves both; an
+    explicit ``--profile simulated`` without one runs the FE (through the simulation cache);
+    ``auto`` without one is the paper's DIC calibration (moldgen.spec.profiles)."""
+    from moldgen.spec.profiles import profile_for_spec, resolved_profile_name
 
     if resolved_profile_name(spec) == "simulated" and as_built is not None \
             and as_built.run is not None:
         step = as_built.run.step_at(input_volume_ml=as_built.reference.input_volume_ml)
-        profile = profile_for_spec(spec, sim=as_built.run, step=step)
-    else:
-        profile = profile_for_spec(spec)
-    return predict_profile(spec, profile, tiers=tiers)
+        return profile_for_spec(spec, sim=as_built.run, step=step)
+    if spec.profile == "simulated":
+        from moldgen.simulate.profile import simulated_profile
+
+        return simulated_profile(spec)
+    return profile_for_spec(spec)
+
+
+def plate_prediction(spec, *, as_built=None, tiers: tuple[str, ...] = ()):
+    """The plate model of ``spec`` on :func:`plate_profile`'s misfit."""
+    from moldgen.model import predict_profile
+
+    return predict_profile(spec, plate_profile(spec, as_built=as_built), tiers=tiers)
 
 
 def predict(spec, *, material=None, tiers: tuple[str, ...] = (), progress=None,

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import moldgen
-from moldgen.parts import FORMATS, PART_KEYS, normalize_formats, normalize_parts
+from moldgen.files.parts import FORMATS, PART_KEYS, normalize_formats, normalize_parts
 
 REPORT_NAME = "report.json"
 
@@ -71,12 +71,12 @@ class PartResult:
     name: str                       # short name: top, bottom, assistor, fins
     vertices: Any                   # (n, 3) float32, mm
     faces: Any                      # (m, 3) int
-    stats: Any                      # moldgen.checks.MeshStats (after the STL round trip)
+    stats: Any                      # moldgen.files.checks.MeshStats (after the STL round trip)
     build_s: float
     copies: int = 1
     cavity: Mapping[str, Any] | None = None  # moulds: where the silicone goes
     cast_mm3: float | None = None            # moulds: measured (fill level - mould - inserts)
-    analytic_cast_mm3: float | None = None   # moulds: moldgen.casting.analytic_volumes_mm3
+    analytic_cast_mm3: float | None = None   # moulds: moldgen.fabrication.casting.analytic_volumes_mm3
     info: Mapping[str, Any] = field(default_factory=dict)  # count, angles, dimensions ...
     file: str | None = None                  # the file holding it (its STL, else the 3MF)
     svg: str | None = None                   # fins: the cut outline's file name
@@ -123,7 +123,7 @@ class BuildResult:
     from (``stored``) and its manifest; ``layout``, ``prediction`` and the meshes are None.
     """
 
-    spec: Any                               # moldgen.spec.DesignSpec
+    spec: Any                               # moldgen.spec.designspec.DesignSpec
     options: BuildOptions
     layout: Any = None                      # moldgen.geometry.layout.ChannelLayout
     prediction: Any = None                  # moldgen.prediction.DesignPrediction
@@ -131,13 +131,13 @@ class BuildResult:
     files: Mapping[str, bytes] = field(default_factory=dict)
     manifest: Mapping[str, str] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
-    silicone: Mapping[str, Any] | None = None   # analytic cast volumes (moldgen.casting)
+    silicone: Mapping[str, Any] | None = None   # analytic cast volumes (moldgen.fabrication.casting)
     casting: Mapping[str, Any] | None = None    # the casting sheet's data
     threemf: Mapping[str, Any] | None = None    # the design's 3MF: file, objects, unit
     plate: Mapping[str, Any] | None = None      # with --plate: files, objects, layout, extent
     slice: Mapping[str, Any] | None = None      # with --slice: per part and total
     preview: Mapping[str, str] | None = None    # with --preview: picture -> file name
-    construction: Any = None                # moldgen.construction.Construction
+    construction: Any = None                # moldgen.spec.construction.Construction
     as_built: Any = None                    # moldgen.simulate.verdict.AsBuilt (verify)
     build_s: float = 0.0
     up_to_date: bool = False

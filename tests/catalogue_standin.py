@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 import moldgen
-from moldgen.parts import PART_KEYS, normalize_formats, normalize_parts
+from moldgen.files.parts import PART_KEYS, normalize_formats, normalize_parts
 from moldgen.result import BuildOptions
 
 
@@ -70,7 +70,7 @@ def build_design(spec, options: BuildOptions | None = None, *, out=None):
                   "cavity_volume_ml": spec.R / 2 + spec.theta, "plate": plate}
     preview = None
     if options.preview:
-        from moldgen import preview as pv
+        from moldgen.fabrication import preview as pv
 
         pictures = pv.preview_files(spec, prediction=plate)
         files.update(pictures)

@@ -6,7 +6,7 @@ finish within a time limit and a memory limit, write no file outside its output 
 partial file in it. :func:`run_cli` runs one case in process (click's runner) and checks all
 of that; :func:`check_outcome` is the same check for any (exit, text, exception) triple.
 
-Strategies come from :class:`moldgen.spec.DesignSpec` field metadata (``range``, ``choices``,
+Strategies come from :class:`moldgen.spec.designspec.DesignSpec` field metadata (``range``, ``choices``,
 ``pattern``), the source the CLI options and the web schema come from, so a new field is fuzzed
 without anyone adding it here.
 
@@ -31,7 +31,7 @@ from typing import Any, Iterable
 from click.testing import CliRunner
 from hypothesis import strategies as st
 
-from moldgen.spec import NAME_RE, DesignSpec, Range
+from moldgen.spec.designspec import NAME_RE, DesignSpec, Range
 
 MAX_LINES = 3
 #: A refusal's line names the value abbreviated: a huge input is not echoed whole.
@@ -119,7 +119,7 @@ def partial_files(out: Path) -> list[str]:
     a file written before the report, which a build writes last)."""
     if not out.is_dir():
         return []
-    from moldgen.export import sha256_file
+    from moldgen.files.export import sha256_file
 
     files = sorted(p for p in out.rglob("*") if p.is_file())
     bad, covered = [], set()
@@ -268,7 +268,7 @@ def text_for(f: dataclasses.Field) -> st.SearchStrategy[str]:
     if f.name == "name":
         return names()
     if f.name == "profile":
-        from moldgen.spec import PROFILE_NAMES
+        from moldgen.spec.designspec import PROFILE_NAMES
 
         cheap = [p for p in PROFILE_NAMES if SLOW or p not in EXPENSIVE["profile"]]
         return st.one_of(st.sampled_from(cheap), st.sampled_from(["missing.csv", "x.CSV", "",

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from moldgen.build import VOLUME_RTOL
 from moldgen.errors import SpecError
-from moldgen.spec import DesignSpec, load_template
+from moldgen.spec.designspec import DesignSpec, load_template
 
 TEMPLATES = ("swimmer", "adhesion", "gripper")
 
@@ -88,7 +88,8 @@ def _area(p) -> float:
 
 def roundtrip_stats(solid, part: str, genus: int = 0):
     """Export the part as the build does and check it after re-reading the binary STL."""
-    from moldgen import checks, export
+    from moldgen.files import checks
+    from moldgen.files import export
     from moldgen.geometry import kernel as K
 
     v, f = K.float32_arrays(solid)

@@ -13,7 +13,7 @@ TEMPLATES = ("swimmer", "adhesion", "gripper")
 def build_templates(base: str) -> dict[str, tuple[Path, dict]]:
     """template -> (out_dir, report), built by moldgen.build.build_design with the plate."""
     from moldgen.build import build_design
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     out = {}
     for name in TEMPLATES:

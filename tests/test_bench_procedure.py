@@ -9,7 +9,7 @@ import pytest
 
 from moldgen import constants as C
 from moldgen.build import VOLUME_RTOL, build_design
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_bond_film_is_poured_off_the_bottom_layer(built):
     sheet quotes what pouring the full h_f would have done, from the as-built FE at h_f +
     FE_HF_STEP_MM read linearly."""
     from moldgen.model import predict
-    from moldgen.procedure import FE_HF_STEP_MM, HF_STEP_MM
+    from moldgen.fabrication.procedure import FE_HF_STEP_MM, HF_STEP_MM
     from moldgen.simulate.run import simulate
     from moldgen.simulate.verdict import VERDICT_MESH_MM
 
@@ -117,7 +117,8 @@ def test_report_names_the_port_and_inserts(built):
 
 
 def test_slice_uses_the_recommended_layer_height(monkeypatch):
-    from moldgen import printprep, slicer
+    from moldgen.fabrication import printprep
+    from moldgen.files import slicer
 
     seen = {}
 
@@ -134,9 +135,9 @@ def test_slice_uses_the_recommended_layer_height(monkeypatch):
 def test_hf_sensitivity_at_the_top_of_the_hf_range():
     """A valid h_f within the film of its upper limit: the sheet's sensitivity steps backward
     instead of rejecting the design for an h_f the user never gave (stress-run finding)."""
-    from moldgen import procedure
+    from moldgen.fabrication import procedure
     from moldgen.geometry.layout import layout_from_spec
-    from moldgen.procedure import FE_HF_STEP_MM, HF_STEP_MM, _hf_sensitivity
+    from moldgen.fabrication.procedure import FE_HF_STEP_MM, HF_STEP_MM, _hf_sensitivity
 
     spec = DesignSpec(h_f=99.95, h_s=9.0, R=38.0)
     layout_from_spec(spec)  # a valid design

@@ -13,7 +13,7 @@ from moldgen import build as B
 from moldgen import constants as C
 from moldgen.build import VOLUME_RTOL
 from moldgen.errors import GeometryError, SpecError
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 from mould_helpers import template_spec
 
 GRIPPER = dict(theta=-1.5, rin=0.5)
@@ -101,7 +101,7 @@ def test_3mf_named_objects_in_mm(gripper_build):
 
 
 def test_stls_rechecked_from_disk(gripper_build):
-    from moldgen import checks
+    from moldgen.files import checks
 
     _, out, res = gripper_build
     rep = res.to_dict()
@@ -202,7 +202,7 @@ def test_failed_part_leaves_nothing(tmp_path, monkeypatch):
 
 
 def test_failed_write_leaves_nothing(tmp_path, monkeypatch):
-    from moldgen import export
+    from moldgen.files import export
 
     calls = []
     real_add = export.Staging.add
@@ -235,7 +235,7 @@ def test_builds_only_what_is_asked(tmp_path):
     code = f"""
 import sys
 from moldgen.build import build_design
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 build_design(DesignSpec(rin=0.5), {str(tmp_path / 'b')!r}, parts=['bottom'], formats=['stl'], verify=False)
 bad = [m for m in ('moldgen.geometry.assistor', 'moldgen.geometry.fins') if m in sys.modules]
 assert not bad, bad
@@ -244,7 +244,7 @@ assert not bad, bad
     code = f"""
 import sys
 from moldgen.build import build_design
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 rep = build_design(DesignSpec(rin=0.5), {str(tmp_path / 'b')!r}, parts=['bottom'], formats=['stl'], verify=False)
 assert rep.up_to_date
 bad = [m for m in ('manifold3d', 'trimesh', 'moldgen.geometry.moulds', 'moldgen.model')

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from moldgen import coupon_dims
-from moldgen.calibrate import CalibrationError, calibrate_coupon
+from moldgen.spec import coupon as coupon_dims
+from moldgen.calibrate.coupon import CalibrationError, calibrate_coupon
 from moldgen.cli import main
 from moldgen.simulate.material import DEFAULT_MATERIAL, MATERIALS, load_material
 
@@ -143,7 +143,7 @@ def test_cli_json_and_material_toml_round_trip_through_simulate(tmp_path):
     assert res.exit_code == 0, res.output
     via_file = json.loads(res.stdout.strip().splitlines()[-1])
     from moldgen.simulate.run import simulate
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     direct = simulate(DesignSpec(R=20), volumes=[0.5], h=1.5, material=mat).to_dict()
     assert via_file["material"] == direct["material"]

@@ -10,13 +10,13 @@ import tomllib
 import pytest
 from click.testing import CliRunner
 
-from moldgen.calibrate_actuator import calibrate_actuator, data_warnings, read_csv
+from moldgen.calibrate.actuator import calibrate_actuator, data_warnings, read_csv
 from moldgen.cli.calibrate_actuator import actuator
 from moldgen.simulate.material import DEFAULT_MATERIAL, load_material
 from moldgen.errors import SpecError
 from moldgen.simulate import run
 from moldgen.simulate.material import material
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 H = 2.5              # coarse: the test is about the fit, not the FE's convergence
 VOLS = [0.2, 0.4, 0.6]

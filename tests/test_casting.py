@@ -1,4 +1,4 @@
-"""Casting sheet (moldgen.casting): amounts, pot-life plan, cure/bond and the PLA heat warning."""
+"""Casting sheet (moldgen.fabrication.casting): amounts, pot-life plan, cure/bond and the PLA heat warning."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import math
 import pytest
 
 from moldgen import constants as C
-from moldgen.casting import (CASTING_MIN_BATCH_G, CASTING_WASTE_FACTOR, HDT_C, bond_area_mm2,
+from moldgen.fabrication.casting import (CASTING_MIN_BATCH_G, CASTING_WASTE_FACTOR, HDT_C, bond_area_mm2,
                              casting_sheet)
 from moldgen.errors import MoldgenError
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 
 @pytest.fixture

@@ -58,7 +58,7 @@ def test_optional_prediction_columns_shown_when_present():
 
 
 def test_summarise_copies_optional_prediction_values():
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     tiers = {"thin": {"valid": False, "reasons": ["thin-film limit"]},
              "composite": {"valid": True, "reasons": []},

@@ -6,9 +6,9 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from moldgen import preview as pv
+from moldgen.fabrication import preview as pv
 from moldgen.catalogue.index import index_html
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 NS = "{http://www.w3.org/2000/svg}"
 

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from moldgen import catalogue as cat
-from moldgen import preview as pv
+from moldgen.fabrication import preview as pv
 
 from test_catalogue import _env, _kill9_scenario
 

@@ -14,8 +14,8 @@ from click.testing import CliRunner
 
 from moldgen import catalogue as cat
 from moldgen.cli import main
-from moldgen.simulate.direction import doming_warning
-from moldgen.spec import DesignSpec
+from moldgen.model.direction import doming_warning
+from moldgen.spec.designspec import DesignSpec
 
 HERE = Path(__file__).resolve().parent
 STANDIN = "catalogue_standin:build_design"

@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from moldgen.cli import main
 from moldgen.cli.options import DESIGN_OPTIONS, FAB_OPTIONS
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 
 def _flags(command: str) -> set[str]:

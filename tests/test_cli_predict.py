@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 from moldgen.cli import main
 from moldgen.model import predict as model_predict
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 DATA = Path(__file__).parent / "data"
 #: The plate block keeps the 0.1.x keys of the plate tiers.

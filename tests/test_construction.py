@@ -1,4 +1,4 @@
-"""The layer stack as built (moldgen.construction) and the sheet in every plate tier.
+"""The layer stack as built (moldgen.spec.construction) and the sheet in every plate tier.
 
 Independent checks: the classical laminate (ABD) of the stack integrated numerically through the
 thickness, the two-ply closed forms of 0.1.x (moldgen.model.closed_form.curvature_factor_*) in the
@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from moldgen.construction import SHEETS, construction, floor_stiffness_kpa_mm
+from moldgen.spec.construction import SHEETS, construction, floor_stiffness_kpa_mm
 from moldgen.errors import SpecError
 from moldgen.model import closed_form as cf
 from moldgen.model import predict
-from moldgen.profiles import profile_for_spec
-from moldgen.spec import DesignSpec, load_template
+from moldgen.spec.profiles import profile_for_spec
+from moldgen.spec.designspec import DesignSpec, load_template
 
 TEMPLATES = ("swimmer", "adhesion", "gripper")
 

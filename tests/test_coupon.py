@@ -12,17 +12,17 @@ import numpy as np
 import pytest
 
 from moldgen import constants as C
-from moldgen import coupon_dims as D
+from moldgen.spec import coupon as D
 from moldgen.build import VOLUME_RTOL, build_design
 from moldgen.geometry import coupon
 from moldgen.geometry.tessellation import polygon_area
-from moldgen.parts import default_parts
-from moldgen.spec import DesignSpec, load_template
+from moldgen.files.parts import default_parts
+from moldgen.spec.designspec import DesignSpec, load_template
 from mould_helpers import roundtrip_stats
 
 
 def test_dimensions_are_die_c():
-    """D412 die C as moldgen.coupon_dims gives it, and the 25 mm gauge on the narrow section."""
+    """D412 die C as moldgen.spec.coupon gives it, and the 25 mm gauge on the narrow section."""
     assert (D.OVERALL_LENGTH_MM, D.TAB_WIDTH_MM, D.WIDTH_MM, D.NARROW_LENGTH_MM) == (
         115.0, 25.0, 6.0, 33.0)
     assert (D.RADIUS_NARROW_MM, D.RADIUS_TAB_MM, D.GAUGE_MM, D.THICKNESS_MM) == (

@@ -5,7 +5,7 @@
   byte the previous build's or the new build's file of that name -- and the next build gives
   exactly the files of a clean build (the report equal but for its timings); the staging temp
   files the killed process left are removed by that next build.
-* **ENOSPC** at the write layer (the file objects moldgen.export writes through fail after N
+* **ENOSPC** at the write layer (the file objects moldgen.files.export writes through fail after N
   bytes): one line naming the file and "No space left on device", exit != 0, and nothing
   partial -- no temp file; a new folder is removed again, a previous build is left as it was.
 * **Two builds at once** of one design into one folder: both succeed, and the folder holds
@@ -156,7 +156,7 @@ def test_kill_9_once(references, tmp_path):
 
 # --- a full disk -------------------------------------------------------------------------------
 class _FullDisk:
-    """``os.fdopen`` for moldgen.export whose files take ``budget`` bytes in all, then fail
+    """``os.fdopen`` for moldgen.files.export whose files take ``budget`` bytes in all, then fail
     with ENOSPC as a full file system does."""
 
     def __init__(self, budget: int):
@@ -191,7 +191,7 @@ class _FullDisk:
 @pytest.mark.parametrize("previous", [False, True])
 def test_full_disk_is_one_line_and_nothing_partial(tmp_path, monkeypatch, budget, previous,
                                                    references):
-    from moldgen import export
+    from moldgen.files import export
 
     out = tmp_path / "work" / "out" / "g"
     if previous:

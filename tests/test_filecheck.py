@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from moldgen.cli import main
 from moldgen.errors import MoldgenError
-from moldgen.filecheck import check_file, thickness_samples, winding_defects
+from moldgen.files.filecheck import check_file, thickness_samples, winding_defects
 
 
 def run(*args):
@@ -154,7 +154,7 @@ def _zip(entries):
 
 
 def _binary_stl_of_cube():
-    from moldgen import export
+    from moldgen.files import export
 
     m = _cube()
     return export.stl_bytes(m.vertices, m.faces)

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fuzz_support as F
-from moldgen.spec import FIELD_NAMES, TEMPLATES, template_path
+from moldgen.spec.designspec import FIELD_NAMES, TEMPLATES, template_path
 
 FUZZ = dict(deadline=None, suppress_health_check=list(HealthCheck), print_blob=True)
 TEMPLATE_TEXT = {t: Path(str(template_path(t))).read_bytes() for t in TEMPLATES}

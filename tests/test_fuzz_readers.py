@@ -41,7 +41,7 @@ def _cube():
 
 
 def _binary_stl() -> bytes:
-    from moldgen import stl
+    from moldgen.files import stl
 
     return stl.to_bytes(*_cube())
 
@@ -57,7 +57,7 @@ def _ascii_stl() -> bytes:
 
 
 def _3mf(model: bytes | None = None, extra: dict | None = None) -> bytes:
-    from moldgen import threemf
+    from moldgen.files import threemf
 
     good = threemf.to_bytes([("cube", *_cube(), (0.0, 0.0))])
     if model is None and extra is None:
@@ -127,7 +127,7 @@ def stl_bytes(draw) -> bytes:
         v = v.copy()
         idx = draw(st.lists(st.integers(0, v.size - 1), min_size=1, max_size=6))
         v.reshape(-1)[idx] = draw(st.sampled_from([np.nan, np.inf, -np.inf, 3e38]))
-        from moldgen import stl
+        from moldgen.files import stl
 
         with np.errstate(all="ignore"):  # the normals of NaN triangles
             return stl.to_bytes(v, f)
@@ -360,7 +360,7 @@ def test_calibrate_coupon_takes_any_csv(data, dims):
 
 @pytest.fixture(scope="module")
 def design_report(tmp_path_factory) -> Path:
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     path = tmp_path_factory.mktemp("design") / "report.json"
     path.write_text(json.dumps({"spec": load_template("swimmer").to_dict()}))
@@ -374,7 +374,7 @@ actuator_cols = ("input_volume_ml", "pressure_kpa", "phi_deg", "dome_height_mm")
 @given(data=csv_bytes(actuator_cols),
        design=st.sampled_from(["good", "missing", "garbage", "spec-bad"]))
 def test_calibrate_actuator_takes_any_csv(data, design, design_report):
-    from moldgen import calibrate_actuator as ca
+    from moldgen.calibrate import actuator as ca
 
     try:  # a CSV the reader accepts starts FE fits (minutes): only the refusals are fuzzed
         ca.read_csv(_tmp_write(data))

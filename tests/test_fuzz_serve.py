@@ -105,7 +105,7 @@ def test_openapi_is_the_spec_metadata():
     """/openapi.json's predict body has every spec field, with the spec's ranges and rule."""
     import dataclasses
 
-    from moldgen.spec import NAME_RE, DesignSpec
+    from moldgen.spec.designspec import NAME_RE, DesignSpec
 
     doc = SCHEMA.raw_schema
     props = doc["paths"]["/api/predict"]["post"]["requestBody"]["content"][

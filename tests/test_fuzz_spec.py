@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import fuzz_support as F
 from moldgen.errors import MoldgenError
-from moldgen.spec import TEMPLATES, DesignSpec, NAME_RULE
+from moldgen.spec.designspec import TEMPLATES, DesignSpec, NAME_RULE
 
 FUZZ = dict(deadline=None, suppress_health_check=list(HealthCheck), print_blob=True)
 

@@ -17,10 +17,10 @@ import pytest
 from click.testing import CliRunner
 
 from moldgen.cli import main
-from moldgen.inverse import THETA_ROUND_DEG, UnreachableTarget, find_design, parse_free
+from moldgen.design.inverse import THETA_ROUND_DEG, UnreachableTarget, find_design, parse_free
 from moldgen.model import predict
-from moldgen.profiles import CALIBRATED_THETA_RANGE_DEG
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.profiles import CALIBRATED_THETA_RANGE_DEG
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet): the targets below are the paper's angles, which the
 #: plate model reaches for the paper's layers; with a sheet it domes ~3x more (tests of the

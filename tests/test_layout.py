@@ -10,15 +10,16 @@ from hypothesis import HealthCheck, given, settings
 from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.geometry import layout as L
+from moldgen.geometry import sweep as S
 from moldgen.geometry.layout import LAYER_HEIGHTS_MM, MIN_GRADIENT_LAYERS
 from moldgen.geometry.port import PORT_RUN_MIN_MM, PORT_WALL_MIN_MM, TUBE_PORT_INTERFERENCE_MM
 from moldgen.geometry.tessellation import polygon_area
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 from mould_helpers import TEMPLATES, template_spec, valid_specs
 
 
 def footprint_area(lay):
-    sec = L.rib_sections(lay, embed=0.0)
+    sec = S.rib_sections(lay, embed=0.0)
     return abs(polygon_area(np.concatenate([sec[:, 0, :2], sec[::-1, 1, :2]])))
 
 
@@ -91,7 +92,7 @@ def test_sampling_respects_tolerance():
     """Chord sagitta of the outer offset <= tol (area-equal vertices sit <= 2/3 tol outside)."""
     tol = 0.05
     lay = L.layout_from_spec(DesignSpec(tolerance=tol))
-    phi = L._spiral_params(lay)
+    phi = S._spiral_params(lay)
     _, _, _, k = lay.spiral_frame(phi)
     rho = 1 / k + lay.width / 2
     turn = np.diff(phi) * np.minimum(k[1:], k[:-1]) * np.sqrt(
@@ -181,8 +182,8 @@ def test_random_layouts(spec):
     r_inner = lay.r_start - lay.width / 2
     rel = 1e-4 + 0.5 * (spec.tolerance / r_inner) ** 2
     assert footprint_area(lay) == pytest.approx(analytic_footprint_area(lay), rel=rel)
-    verts, faces = L.sweep_mesh(L.rib_sections(lay))
-    from moldgen import checks
+    verts, faces = S.sweep_mesh(S.rib_sections(lay))
+    from moldgen.files import checks
 
     er = checks.edge_report(faces)
     assert er["boundary_edges"] == er["nonmanifold_edges"] == er["misoriented_edges"] == 0
@@ -190,8 +191,9 @@ def test_random_layouts(spec):
 
 
 def test_layout_imports_no_cad_kernel():
-    code = ("import sys; from moldgen.geometry.layout import layout_from_spec, rib_sections;"
-            "from moldgen.spec import DesignSpec; rib_sections(layout_from_spec(DesignSpec()));"
+    code = ("import sys; from moldgen.geometry.layout import layout_from_spec;"
+            "from moldgen.geometry.sweep import rib_sections;"
+            "from moldgen.spec.designspec import DesignSpec; rib_sections(layout_from_spec(DesignSpec()));"
             "bad = [m for m in ('manifold3d', 'trimesh') if m in sys.modules]; print(bad);"
             "sys.exit(1 if bad else 0)")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

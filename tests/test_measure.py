@@ -207,7 +207,7 @@ def test_bad_inputs_one_line_nothing_written(photos, tmp_path):
 
 
 def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
-    from moldgen.calibrate_actuator import read_csv
+    from moldgen.calibrate.actuator import read_csv
 
     d, truths, _ = photos
     out = tmp_path / "o" / "measured.csv"
@@ -228,7 +228,7 @@ def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
 def test_volume_conditions_and_a_light_actuator_on_a_dark_card(photos, tmp_path):
     """photo,input_volume_ml conditions give a volume-controlled CSV; a light actuator on a
     dark card is measured as a dark one on a light card (phi 30 deg within 1.5)."""
-    from moldgen.calibrate_actuator import read_csv
+    from moldgen.calibrate.actuator import read_csv
 
     d, truths, _ = photos
     out = tmp_path / "v" / "measured.csv"
@@ -249,7 +249,7 @@ def test_design_profile_rms_and_overlay(tmp_path, monkeypatch):
     1.5 deg of the FE's, the profile RMS against the same FE below 0.3 mm, an overlay PNG."""
     monkeypatch.setenv("MOLDGEN_CACHE_DIR", str(tmp_path / "cache"))
     from moldgen.simulate.cache import simulate
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     spec = DesignSpec()
     sim = simulate(spec, pressures=[14.0], h=1.5)
@@ -301,7 +301,7 @@ def test_round_trip_photos_to_material(tmp_path, monkeypatch):
     monkeypatch.setenv("MOLDGEN_CACHE_DIR", str(tmp_path / "cache"))
     from moldgen.simulate import run
     from moldgen.simulate.material import DEFAULT_MATERIAL, load_material, material
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     spec = DesignSpec()
     truth = material(DEFAULT_MATERIAL).scaled(1.3)

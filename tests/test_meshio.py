@@ -12,7 +12,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from moldgen import checks, export, stl, threemf
+from moldgen.files import checks
+from moldgen.files import export
+from moldgen.files import stl
+from moldgen.files import threemf
 from moldgen.errors import GeometryError
 from moldgen.geometry import kernel as K
 from mould_helpers import template_spec
@@ -221,7 +224,7 @@ def test_build_path_imports_no_trimesh_scipy_networkx_lxml(tmp_path):
         "import numpy, manifold3d\n"
         "base = set(sys.modules)\n"
         "from moldgen.build import build_design\n"
-        "from moldgen.spec import load_template\n"
+        "from moldgen.spec.designspec import load_template\n"
         f"build_design(load_template('gripper'), {str(tmp_path / 'g')!r}, force=True, verify=False)\n"
         "heavy = ('trimesh', 'scipy', 'networkx', 'lxml', 'lib3mf', 'numpy.ma')\n"
         "print(sorted(m for m in set(sys.modules) - base\n"
@@ -245,7 +248,7 @@ def test_3mf_prediction_metadata_reads_clean_in_lib3mf_strict_mode():
     """The design's as-built prediction as namespaced <metadata> (3MF core specification:
     names outside the well-known set are namespace-qualified): lib3mf's strict reader takes it
     without a warning and gives back each name, namespace and value."""
-    from moldgen import threemf
+    from moldgen.files import threemf
 
     meta = {"phi_deg": "4.0622", "condition": "4 mL", "cavity_volume_ml": "1.8000"}
     data = export.threemf_bytes(_objects(), title="gripper", metadata=meta)

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from moldgen import profiles as P
+from moldgen.spec import profiles as P
 from moldgen.model import bvp, predict, predict_profile
 from moldgen.model import closed_form as cf
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: Relative tolerance the model is verified to against an independent BVP solution.
 MODEL_VERIFY_RTOL = 1e-8

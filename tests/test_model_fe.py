@@ -31,8 +31,8 @@ pytest.importorskip("skfem")
 
 from moldgen.model import fe  # noqa: E402
 from moldgen.model.api import predict_profile  # noqa: E402
-from moldgen.profiles import profile_for_spec  # noqa: E402
-from moldgen.spec import DesignSpec as _DesignSpec  # noqa: E402
+from moldgen.spec.profiles import profile_for_spec  # noqa: E402
+from moldgen.spec.designspec import DesignSpec as _DesignSpec  # noqa: E402
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: FE tier against the two-ply plate; tests/test_construction.py checks the stack with a sheet.
@@ -254,7 +254,7 @@ def test_missing_scikit_fem_is_one_clear_error(monkeypatch):
 def test_predict_path_does_not_import_skfem():
     code = ("import sys\n"
             "from moldgen.model import predict\n"
-            "from moldgen.spec import DesignSpec\n"
+            "from moldgen.spec.designspec import DesignSpec\n"
             "predict(DesignSpec())\n"
             "import moldgen.model.fe\n"
             "assert 'skfem' not in sys.modules\n")

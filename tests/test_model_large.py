@@ -17,7 +17,7 @@ import pytest
 
 from moldgen.model import predict
 from moldgen.model.large import laminate, solve_large
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: plate models' mathematics against the two-ply closed forms; tests/test_construction.py

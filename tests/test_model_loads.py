@@ -14,8 +14,8 @@ from click.testing import CliRunner
 from moldgen import constants as C
 from moldgen.model import loads, predict
 from moldgen.model.large import laminate, solve_large
-from moldgen.profiles import profile_for_spec
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.profiles import profile_for_spec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: plate models' mathematics against the two-ply closed forms; tests/test_construction.py

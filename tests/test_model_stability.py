@@ -14,11 +14,11 @@ import warnings
 import numpy as np
 import pytest
 
-from moldgen import profiles as P
+from moldgen.spec import profiles as P
 from moldgen.model import closed_form as cf
 from moldgen.model import predict, predict_many
 from moldgen.model.quadrature import functionals_quad
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: plate models' mathematics against the two-ply closed forms; tests/test_construction.py

@@ -12,7 +12,7 @@ import pytest
 from moldgen.errors import SpecError
 from moldgen.model import ManyPrediction, predict, predict_many
 from moldgen.model.vectorised import sheet_args
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: plate models' mathematics against the two-ply closed forms; tests/test_construction.py

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 
-from moldgen import checks
+from moldgen.files import checks
 from moldgen import constants as C
 from moldgen.errors import GeometryError
 from moldgen.geometry import assistor, fins, moulds, nest, volumes
@@ -23,7 +23,7 @@ from moldgen.geometry.assistor import ASSISTOR_WIDTH_MM
 from moldgen.geometry.assistor_profile import ASSISTOR_GRIP_MM, ASSISTOR_SQUEEZE_MM
 from moldgen.geometry.fins import FIN_THICKNESS_MM
 from moldgen.geometry.layout import layout_from_spec
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 from mould_helpers import (TEMPLATES, VOLUME_RTOL, cast_by_subtraction, measured_channel_volume,
                            rel, roundtrip_stats, template_spec, valid_specs)
 
@@ -275,7 +275,7 @@ def test_mesh_checks_catch_defects():
     # float32 collapse: a sliver whose apex sits 5e-7 mm off its base at y = 30 mm is a valid
     # triangle in float64 but rounds onto the base (float32 spacing there: 1.9e-6 mm) -- the
     # round trip must catch it
-    from moldgen import export
+    from moldgen.files import export
 
     vv = np.array([[0, 30, 0], [100, 30, 0], [50, 30 + 5e-7, 0], [50, 50, 50]], float)
     ff = np.array([[0, 2, 1], [0, 3, 2], [2, 3, 1], [0, 1, 3]])
@@ -310,7 +310,7 @@ def _naive_rib_mould(spec, lay):
     cup -- the construction whose float32 STL was seen failing the re-read."""
     import manifold3d as m3d
 
-    from moldgen.geometry.layout import rib_sections
+    from moldgen.geometry.sweep import rib_sections
     from moldgen.geometry.tessellation import circle_segments, polygon_area
 
     sec = rib_sections(lay, embed=0.5)

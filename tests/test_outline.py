@@ -1,4 +1,4 @@
-"""The sheet's cutting outline (moldgen.outline): 1:1 in SVG and DXF, read back by an XML parser
+"""The sheet's cutting outline (moldgen.fabrication.outline): 1:1 in SVG and DXF, read back by an XML parser
 and by a DXF reader (ezdxf), radii within 0.01 mm of the size the nest locates, the check bar
 50 mm long; an annulus has its cut-out; no sheet, no files."""
 
@@ -11,7 +11,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from moldgen.build import build_design
-from moldgen.spec import DesignSpec, load_template
+from moldgen.spec.designspec import DesignSpec, load_template
 
 SVG = "{http://www.w3.org/2000/svg}"
 

@@ -9,7 +9,7 @@ import tomllib
 from pathlib import Path
 
 import moldgen
-from moldgen.spec import TEMPLATES, load_template, template_path
+from moldgen.spec.designspec import TEMPLATES, load_template, template_path
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,4 +48,4 @@ def test_lazy_api():
             "heavy = [m for m in ('manifold3d', 'trimesh', 'scipy') if m in sys.modules]\n"
             "assert not heavy, heavy\n")
     subprocess.run([sys.executable, "-c", code], check=True)
-    assert moldgen.DesignSpec is __import__("moldgen.spec").spec.DesignSpec
+    assert moldgen.DesignSpec is __import__("moldgen.spec.designspec").spec.DesignSpec

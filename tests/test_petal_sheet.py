@@ -8,9 +8,9 @@ import re
 
 import pytest
 
-from moldgen import outline
+from moldgen.fabrication import outline
 from moldgen.geometry.volumes import PETAL_GORE_PHI_DEG, sheet_plan
-from moldgen.spec import load_template
+from moldgen.spec.designspec import load_template
 
 
 def test_gore_width_is_the_hoop_length_a_bent_petal_gives_up():
@@ -47,12 +47,12 @@ def test_outline_draws_the_gores():
 
 
 def test_petal_sheet_in_the_construction_and_report():
-    from moldgen.construction import construction
+    from moldgen.spec.construction import construction
 
     c = construction(load_template("swimmer", sheet_petals=12, petal_root=0.5))
     assert c.sheet.petals == 12 and c.sheet.petal_root_mm == pytest.approx(19.0)
     assert c.to_dict()["sheet"]["petals"] == {"count": 12, "root_radius_mm": 19.0}
-    from moldgen.spec import DEFAULT_SHEET_PETALS
+    from moldgen.spec.designspec import DEFAULT_SHEET_PETALS
 
     assert construction(load_template("swimmer")).sheet.petals == DEFAULT_SHEET_PETALS == 8
     assert construction(load_template("swimmer", sheet_petals=0)).sheet.petals == 0
@@ -69,7 +69,7 @@ def test_petal_options_are_validated(kw):
 
 def test_casting_steps_say_how_to_cut_and_lay_the_petals():
     from moldgen.build import build_design
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     b = build_design(DesignSpec(theta=-1.5, sheet_petals=8, name="petals"), formats="stl",
                      verify=False)

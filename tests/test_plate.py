@@ -1,4 +1,4 @@
-"""One-plate layout (moldgen.plate): synthetic footprints, no meshes."""
+"""One-plate layout (moldgen.fabrication.plate): synthetic footprints, no meshes."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from moldgen import constants as C
 from moldgen.errors import MoldgenError
-from moldgen.plate import (PLATE_EDGE_X_MM, PLATE_EDGE_Y_MM, PLATE_SPACING_MM, PlateError, arrange,
+from moldgen.fabrication.plate import (PLATE_EDGE_X_MM, PLATE_EDGE_Y_MM, PLATE_SPACING_MM, PlateError, arrange,
                            arrange_bounds)
 
 BED = C.ULTIMAKER2P_BUILD_MM[:2]

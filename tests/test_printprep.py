@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from moldgen import constants as C
 from moldgen.cli import main
-from moldgen.plate import PLATE_SPACING_MM
+from moldgen.fabrication.plate import PLATE_SPACING_MM
 
 
 def build(*args):

@@ -1,4 +1,4 @@
-"""Strain profiles (moldgen.profiles): the paper's printed fits, calibrated, uniform, CSV."""
+"""Strain profiles (moldgen.spec.profiles): the paper's printed fits, calibrated, uniform, CSV."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from moldgen import profiles as P
+from moldgen.spec import profiles as P
 from moldgen.errors import MoldgenError, ProfileError
 
 DATA = Path(__file__).parent / "data"

@@ -35,7 +35,7 @@ from moldgen.cli import main
 from moldgen.serve import create_app
 from moldgen.serve import jobs as jobs_mod
 from moldgen.serve.inputs import SERVED_PROFILES
-from moldgen.spec import FIELD_NAMES, PROFILE_NAMES, DesignSpec, load_template
+from moldgen.spec.designspec import FIELD_NAMES, PROFILE_NAMES, DesignSpec, load_template
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -211,7 +211,7 @@ def test_mesh_is_the_built_part_and_parts_follow_the_design(client):
 
 
 def test_pictures_are_the_preview_files(client):
-    from moldgen.preview import preview_files
+    from moldgen.fabrication.preview import preview_files
 
     ref = list(preview_files(load_template("gripper")).values())
     for i, name in enumerate(("layout", "profile")):

@@ -21,7 +21,7 @@ pytest.importorskip("uvicorn", reason="the test extra has it: pip install -e '.[
 
 from moldgen import build
 from moldgen.prediction import predict
-from moldgen.spec import load_template, spec_from_mapping
+from moldgen.spec.designspec import load_template, spec_from_mapping
 from serve_server import running_server  # noqa: E402  (tests/ is on sys.path)
 
 
@@ -64,13 +64,12 @@ def _build_bodies(n: int) -> list[dict]:
 def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
     predicts = _predict_bodies(n_predict)
     builds = _build_bodies(n_build)
-    from moldgen.cli.predict import _json
 
     memo: dict[str, dict] = {}
     for b in predicts:
         key = json.dumps(b, sort_keys=True)
         if key not in memo:
-            memo[key] = _untimed(json.loads(json.dumps(_json(predict(spec_from_mapping(b))))))
+            memo[key] = _untimed(json.loads(json.dumps(predict(spec_from_mapping(b)).to_json())))
     expected_p = [memo[json.dumps(b, sort_keys=True)] for b in predicts]
     expected_b = []
     for b in builds:
@@ -116,7 +115,7 @@ def test_raw_traversal_paths_are_404(tmp_path):
     with running_server(tmp_path / "server-tmp") as (base, _):
         port = int(base.rsplit(":", 1)[1])
         for path in ("/api/mesh/../../etc/passwd", "/api/mesh/..%2F..%2Fetc%2Fpasswd",
-                     "/static/../../moldgen/spec.py", "/static/..%2F..%2Fspec.py",
+                     "/static/../../moldgen/spec/designspec.py", "/static/..%2F..%2Fspec.py",
                      "/api/picture/../../../etc/passwd"):
             conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
             conn.request("GET", path)

@@ -1,4 +1,4 @@
-"""``design --by simulate`` (moldgen.simdesign): a target taken from a simulated design is met
+"""``design --by simulate`` (moldgen.design.simdesign): a target taken from a simulated design is met
 from another start, as judged by an independent run of the FE; unreachable targets name the
 closest design and the limit; the CLI's one JSON object and its input checks.
 
@@ -14,11 +14,11 @@ import pytest
 from click.testing import CliRunner
 
 from moldgen.cli import main
-from moldgen.inverse import UnreachableTarget
-from moldgen.simdesign import (FINE_TOL_DEG, SIM_THETA_RANGE_DEG, find_design_by_simulation,
+from moldgen.design.inverse import UnreachableTarget
+from moldgen.design.simdesign import (FINE_TOL_DEG, SIM_THETA_RANGE_DEG, find_design_by_simulation,
                                parse_free)
 from moldgen.simulate import run
-from moldgen.spec import DesignSpec, load_template
+from moldgen.spec.designspec import DesignSpec, load_template
 
 FINE, COARSE, V = 1.5, 2.5, 0.5
 
@@ -149,7 +149,7 @@ def test_design_default_is_as_built_at_a_pressure(fresh_cache):
                                     repr(target), "--at-pressure", "12", "--json"])
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
-    from moldgen.spec import spec_from_mapping
+    from moldgen.spec.designspec import spec_from_mapping
 
     spec = spec_from_mapping({k: v for k, v in d["spec"].items()
                               if k not in ("R_in", "assistor_count")})

@@ -9,7 +9,7 @@ import dataclasses
 import pytest
 
 from moldgen.simulate import cache, run
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 H = 1.5  # coarse mesh: the test is about the cache, not the FE
 

@@ -10,9 +10,9 @@ import pytest
 
 from moldgen import constants as C
 from moldgen.model import predict
-from moldgen.simulate.direction import (DOMING_SKIN_RATIO_MARGINAL, DOMING_SKIN_RATIO_OPPOSITE,
+from moldgen.model.direction import (DOMING_SKIN_RATIO_MARGINAL, DOMING_SKIN_RATIO_OPPOSITE,
                                         doming_warning, skin_ratio)
-from moldgen.spec import load_template
+from moldgen.spec.designspec import load_template
 
 #: The paper's construction (no sheet): the rule's thresholds were set on it; with the
 #: default sheet the floor is ~1200 x the roof (test_default_sheet_makes_the_floor_the_stiff_skin)

@@ -389,7 +389,7 @@ def _yeoh_0_1(F, c, p):
 
 def _small_run(mat, volumes=(0.5, 1.0)):
     from moldgen.simulate.run import simulate
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     # the paper's construction: its 1 mm floor stretches ~10 % by 1 mL (with the sheet, ~3 %)
     return simulate(DesignSpec(R=20, strain_limiter="none"), volumes=list(volumes), h=1.5,

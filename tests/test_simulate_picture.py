@@ -12,7 +12,7 @@ import pytest
 from moldgen.simulate import output
 from moldgen.simulate.run import boundary_loops, simulate
 from moldgen.simulate.section import mesh_section
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 SVG = "{http://www.w3.org/2000/svg}"
 

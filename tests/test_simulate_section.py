@@ -12,7 +12,7 @@ from moldgen.errors import SpecError
 from moldgen.geometry.layout import layout_from_spec
 from moldgen.geometry.volumes import bottom_pour_mm
 from moldgen.simulate.section import mesh_section, section_from_spec
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 SPECS = [DesignSpec(R=38.0, theta=-1.5), DesignSpec(R=38.0, theta=1.5, rin=0.5),
          DesignSpec(R=28.0, h_f=3.0, theta=3.0), DesignSpec(R=20.0, channel_width=4.0)]

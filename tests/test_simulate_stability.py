@@ -14,7 +14,7 @@ from moldgen.simulate.material import load_material
 from moldgen.simulate.run import build_model
 from moldgen.simulate.section import mesh_section, section_from_spec
 from moldgen.simulate.stability import Harmonic, inertia
-from moldgen.spec import load_template
+from moldgen.spec.designspec import load_template
 
 
 @pytest.fixture(scope="module")
@@ -267,7 +267,7 @@ DESIGNS = [("swimmer", {}), ("adhesion", {}), ("gripper", {}), (None, {"theta": 
 
 
 def _spec(name, kw):
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     return load_template(name) if name else DesignSpec(**kw)
 
@@ -420,4 +420,4 @@ def test_petal_sheet_in_the_section_and_its_n0_tangent():
     idx = np.concatenate([np.arange(m.nu), H.nu3 + np.arange(m.np_)])
     K = K0[idx][:, idx][m.free][:, m.free]
     assert abs(K - K_axi).max() <= 1e-12 * abs(K_axi).max()
-    assert "cut into 8 petals" in __import__("moldgen.construction").construction.describe(spec)
+    assert "cut into 8 petals" in __import__("moldgen.spec.construction").construction.describe(spec)

@@ -20,7 +20,7 @@ def _model(tau=1e-5):
 
     from moldgen.simulate.material import load_material
     from moldgen.simulate.section import section_from_spec
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     sec = section_from_spec(load_template("swimmer"))
     return sec, b.Model3D(sec, load_material("marechal-ogden2"), h=5.0, sectors=2, tau=tau)

@@ -26,7 +26,7 @@ from scipy.optimize import brentq
 from moldgen.simulate.fe import Model, newton
 from moldgen.simulate.material import Material
 from moldgen.simulate.run import input_volume, simulate
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 A_IN, B_OUT, LEN = 5.0, 10.0, 1.0
 

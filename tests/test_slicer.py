@@ -1,7 +1,7 @@
 """Real-slicer tests: CuraEngine with Ultimaker's own Ultimaker 2+ definition.
 
 CuraEngine exits 0 on open and oversized meshes, so every test here checks the G-code itself
-(moldgen.slicer.scan_gcode). The tests that run the engine skip only when it or the definitions
+(moldgen.files.slicer.scan_gcode). The tests that run the engine skip only when it or the definitions
 are not installed (.ci/setup.d/cura.sh installs both), with the reason printed (``-ra``).
 """
 
@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from moldgen import constants as C
-from moldgen import slicer as S
+from moldgen.files import slicer as S
 from moldgen.errors import SlicerError
-from moldgen.gcode import GCODE_VOLUME_EPS_MM
+from moldgen.files.gcode import GCODE_VOLUME_EPS_MM
 
 VOLUME = C.ULTIMAKER2P_BUILD_MM
 
@@ -189,7 +189,7 @@ PLATE_FAST_SETTINGS = {"layer_height": 0.3, "layer_height_0": 0.3}
 
 def _template_jobs(templates) -> tuple[dict[str, Path], dict[str, Path]]:
     """(parts, plates): job name -> STL of every part of every template, and of each plate."""
-    from moldgen import printprep
+    from moldgen.fabrication import printprep
 
     parts: dict[str, Path] = {}
     plates: dict[str, Path] = {}

@@ -56,7 +56,7 @@ from moldgen.build import VOLUME_RTOL
 from moldgen.errors import SpecError
 from moldgen.geometry.layout import FILL_STEP_MIN_MM, MIN_BOTTOM_POUR_MM, MIN_CORE_RADIUS_MM
 from moldgen.geometry.port import PORT_SOCKET_WALL_MM, PORT_WALL_MIN_MM, TUBE_PORT_INTERFERENCE_MM
-from moldgen.spec import LINEAR_MODEL_NAMES, DesignSpec
+from moldgen.spec.designspec import LINEAR_MODEL_NAMES, DesignSpec
 
 REPO = Path(__file__).resolve().parents[1]
 SEED = 20261213
@@ -274,10 +274,10 @@ def check_design(kw: dict) -> dict:
     t0 = time.perf_counter()
     rec: dict = {"kw": kw}
     try:
-        from moldgen import checks
+        from moldgen.files import checks
         from moldgen.build import build_design
         from moldgen.geometry.layout import layout_from_spec
-        from moldgen.parts import default_parts
+        from moldgen.files.parts import default_parts
 
         try:
             spec = DesignSpec(**kw)
@@ -673,7 +673,7 @@ def extreme_model_kwargs(draw):
         theta = draw(st.sampled_from([0.0, 1.5, 3.0]))
     else:
         theta = draw(st.one_of(st.floats(-44.999, 44.999), st.sampled_from([-3.0, 4.0])))
-    # a sheet needs h_f >= its thickness + the silicone over it (moldgen.construction)
+    # a sheet needs h_f >= its thickness + the silicone over it (moldgen.spec.construction)
     limiter = draw(st.sampled_from(["paper", "silk", "none"])) if h_f >= 0.2 else "none"
     return dict(R=R, rin=rin, nu=nu, h_s=h_s, h_f=h_f, h_c=h_s / 2.0, theta=theta,
                 strain_limiter=limiter,

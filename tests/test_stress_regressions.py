@@ -9,7 +9,7 @@ import pytest
 
 from moldgen.build import build_design
 from moldgen.errors import SpecError
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 
 def test_tiny_cut_out_is_a_spec_error_not_a_kernel_failure(tmp_path):

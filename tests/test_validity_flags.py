@@ -5,7 +5,7 @@ import math
 
 from moldgen.model import predict
 from moldgen.model.api import DOME_HEIGHT_WARN_FRACTION, SMALL_SLOPE_WARN_RAD
-from moldgen.spec import DesignSpec as _DesignSpec
+from moldgen.spec.designspec import DesignSpec as _DesignSpec
 
 #: The paper's construction (no sheet in the strain-limiting layer): these tests check the
 #: plate models' mathematics against the two-ply closed forms; tests/test_construction.py

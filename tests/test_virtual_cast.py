@@ -34,7 +34,7 @@ from hypothesis import strategies as st
 from moldgen.build import build_design
 from moldgen.errors import SpecError
 from moldgen.geometry.port import PORT_RUN_MIN_MM, PORT_WALL_MIN_MM, TUBE_PORT_INTERFERENCE_MM
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 from mould_helpers import TEMPLATES
 from virtual_cast import cast_design, cylinder_along
 

@@ -8,7 +8,7 @@
 #   $DEST/extruders/{ultimaker2,ultimaker2_plus}_extruder_0.def.json
 # ultimaker2_plus inherits ultimaker2 -> ultimaker -> fdmprinter, and CuraEngine resolves the whole
 # chain (without ultimaker2/ultimaker it fails "Inherited JSON file not found"), and the parent's
-# extruder train too. moldgen.slicer looks there (or in $MOLDGEN_CURA_DEFINITIONS). Idempotent:
+# extruder train too. moldgen.files.slicer looks there (or in $MOLDGEN_CURA_DEFINITIONS). Idempotent:
 # when the engine and the files are present it does nothing. Needs root (apt); says why when not.
 set -euo pipefail
 

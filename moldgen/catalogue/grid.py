@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 import moldgen
 from moldgen import constants as C
 from moldgen.errors import MoldgenError, SpecError
-from moldgen.spec import FIELD_NAMES, DesignSpec, spec_from_mapping
+from moldgen.spec.designspec import FIELD_NAMES, DesignSpec, spec_from_mapping
 
 _FIELDS = {f.name: f for f in fields(DesignSpec)}
 #: Grid keys accepted besides field names: the CLI spelling without dashes (``hs``, ``Ef``,
@@ -217,7 +217,7 @@ def load_config(path: str | os.PathLike) -> CatalogueConfig:
     (``theta = "-1.5:3:0.75"``, ``rin = [0, 0.25, 0.5]``); ``[catalogue]`` (or top-level keys)
     may set ``parts``, ``formats``, ``out``, ``jobs`` and ``scheduler``.
     """
-    from moldgen.tomlfile import read_toml
+    from moldgen.spec.tomlfile import read_toml
 
     data = read_toml(path, "--config")  # missing, unreadable, not UTF-8, not TOML: one line
     settings = dict(data.get("catalogue", {}))

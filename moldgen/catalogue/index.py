@@ -3,7 +3,7 @@
 The page is rendered by Jinja2 (imported here only, when the page is written) from the template
 ``moldgen/catalogue/templates/index.html.j2``, read as package data, with autoescape on: design
 names, errors and values reach the page escaped; only the summary plots, SVG that
-:mod:`moldgen.preview` made and escaped itself, are inserted as markup.
+:mod:`moldgen.fabrication.preview` made and escaped itself, are inserted as markup.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import moldgen
 from moldgen.catalogue.rows import (AS_BUILT_COLUMNS, OPTIONAL_COLUMNS, RESULT_COLUMNS,
                                     SIMULATE_COLUMNS)
 from moldgen.catalogue.store import INDEX_FILES, STATUS_FAILED, dumps, write_files
-from moldgen.spec import FIELD_NAMES
+from moldgen.spec.designspec import FIELD_NAMES
 
 if TYPE_CHECKING:
     from moldgen.catalogue.run import CatalogueResult
@@ -117,7 +117,7 @@ def prepare() -> None:
     """Import and load what writing the index needs -- the page template, the summary plots,
     the atomic writer -- now (a catalogue does this while its workers start, so that it is
     not on the critical path after the last design)."""
-    from moldgen import export  # noqa: F401
+    from moldgen.files import export  # noqa: F401
 
     _template()
 
@@ -128,7 +128,7 @@ def _template():
 
     import jinja2
 
-    from moldgen import preview  # noqa: F401  (the summary plots)
+    from moldgen.fabrication import preview  # noqa: F401  (the summary plots)
 
     text = importlib.resources.files("moldgen.catalogue").joinpath("templates", TEMPLATE) \
         .read_text(encoding="utf-8")
@@ -200,7 +200,7 @@ def summary_plots(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence
                   ) -> list[str]:
     """φ as built vs θ (at 4 mL solid, at the working point dashed) and the cavity at 4 mL vs
     θ, one line per setting of the other grid fields (per R_in, and per R when R varies too)."""
-    from moldgen.preview import line_plot_svg
+    from moldgen.fabrication.preview import line_plot_svg
 
     varying = _varying(rows, grid)
     xkey = "theta" if "theta" in varying or not varying else varying[0]

@@ -31,7 +31,7 @@ from moldgen.catalogue import store
 from moldgen.catalogue.grid import design_id
 from moldgen.catalogue.rows import error_text, failed_row, summarise
 from moldgen.catalogue.store import DESIGN_FILE, STATUS_BUILT, CatalogueError
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 #: How long ``--scheduler`` waits to reach the Dask scheduler, s: long enough for a scheduler on
 #: another host that is still starting, short enough that a typo'd address fails promptly.
@@ -55,11 +55,11 @@ DEFAULT_BUILDER = "moldgen.build:build_design"
 #: Modules a worker needs for a build, imported once by the forkserver before it forks workers
 #: (missing ones are skipped). Imports only: nothing here may start threads.
 #: ``__main__`` is the calling script (children would each re-import it otherwise).
-PRELOAD = ("__main__", "numpy", "manifold3d", "moldgen.build", "moldgen.parts",
+PRELOAD = ("__main__", "numpy", "manifold3d", "moldgen.build", "moldgen.files.parts",
            "moldgen.result", "moldgen.geometry.layout", "moldgen.geometry.kernel",
            "moldgen.geometry.moulds", "moldgen.geometry.assistor", "moldgen.geometry.fins",
-           "moldgen.checks", "moldgen.export", "moldgen.stl", "moldgen.threemf", "moldgen.model",
-           "moldgen.plate", "moldgen.casting", "moldgen.preview", "moldgen.catalogue.pool")
+           "moldgen.files.checks", "moldgen.files.export", "moldgen.files.stl", "moldgen.files.threemf", "moldgen.model",
+           "moldgen.fabrication.plate", "moldgen.fabrication.casting", "moldgen.fabrication.preview", "moldgen.catalogue.pool")
 
 OnRow = Callable[[dict], None]
 

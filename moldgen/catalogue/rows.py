@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 import moldgen
 from moldgen.errors import MoldgenError
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 from moldgen.catalogue.store import STATUS_FAILED
 

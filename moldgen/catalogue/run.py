@@ -81,7 +81,7 @@ def run_catalogue(designs: Iterable[Design], root: str | os.PathLike, *,
     Every worker process has exited when this returns.
     """
     from moldgen.catalogue import index
-    from moldgen.parts import normalize_formats
+    from moldgen.files.parts import normalize_formats
 
     t0 = time.perf_counter()
     designs = list(designs)

@@ -43,9 +43,9 @@ class CatalogueError(MoldgenError):
 
 
 def write_files(directory: str | os.PathLike, files: Mapping[str, str | bytes]) -> None:
-    """Write text/bytes files into ``directory`` atomically, together (moldgen.export.Staging:
+    """Write text/bytes files into ``directory`` atomically, together (moldgen.files.export.Staging:
     temp files, fsync, rename)."""
-    from moldgen import export
+    from moldgen.files import export
 
     with export.Staging(directory) as st:
         for name, data in files.items():
@@ -108,7 +108,7 @@ def clean_stale(root: str | os.PathLike) -> list[str]:
     lock of its temp dir.
     """
     removed = []
-    # index files staged by a run killed while writing them (moldgen.export.Staging names)
+    # index files staged by a run killed while writing them (moldgen.files.export.Staging names)
     for p in Path(root).glob(".index.*.tmp"):
         p.unlink(missing_ok=True)
         removed.append(p.name)
@@ -151,7 +151,7 @@ def check_design(root: str | os.PathLike, did: str, parts: Sequence[str] | str |
     report's ``files``, the same test ``moldgen build`` makes) has its recorded sha256.
     """
     from moldgen.build import manifest_intact, read_report
-    from moldgen.parts import PART_KEYS, normalize_formats
+    from moldgen.files.parts import PART_KEYS, normalize_formats
 
     d = Path(root) / did
     try:
@@ -191,11 +191,11 @@ class _AnyDesign:
 
 
 def requested_parts(parts: Sequence[str] | str | None) -> list[str] | None:
-    """The requested parts as canonical short names (``moldgen.parts``' convention), or None
+    """The requested parts as canonical short names (``moldgen.files.parts``' convention), or None
     for each design's defaults; SpecError for a name that is not a part."""
     if parts is None:
         return None
-    from moldgen.parts import normalize_parts
+    from moldgen.files.parts import normalize_parts
 
     return normalize_parts(parts, _AnyDesign())
 

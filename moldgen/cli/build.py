@@ -57,7 +57,7 @@ def build(parts, formats, out, force, slice_=False, plate=False, preview=False,
 
 def run_build(spec, options, out: str | None = None) -> None:
     """Build ``spec`` into ``out`` (default ``out/<name>``) and print the summary."""
-    from moldgen import printprep
+    from moldgen.fabrication import printprep
     from moldgen.build import build_design
 
     out_dir = Path(out) if out else Path("out") / spec.name

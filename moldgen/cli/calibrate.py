@@ -7,7 +7,7 @@ import math
 
 import click
 
-from moldgen import coupon_dims
+from moldgen.spec import coupon as coupon_dims
 
 
 @click.group(help="Fit material constants to bench measurements.")
@@ -33,7 +33,7 @@ def calibrate() -> None:
 @click.option("--out", "out", type=click.Path(dir_okay=False), default=None,
               help="Write the material file (material.toml) that --material FILE accepts.")
 def coupon(file, gauge_mm, width_mm, thickness_mm, model, name, as_json, out) -> None:
-    from moldgen.calibrate import DEFAULT_FAMILIES, DEFAULT_FAMILY, calibrate_coupon, material_toml
+    from moldgen.calibrate.coupon import DEFAULT_FAMILIES, DEFAULT_FAMILY, calibrate_coupon, material_toml
 
     family = model or DEFAULT_FAMILY
     cal = calibrate_coupon(file, gauge_mm=gauge_mm, width_mm=width_mm,

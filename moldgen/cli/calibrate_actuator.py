@@ -1,6 +1,6 @@
 """``moldgen calibrate actuator FILE.csv --design out/<name>/report.json``: fit the material scale
 (and the sheet, where the data carry it) to a measured inflation curve with the section FE of
-that design as built (moldgen.calibrate_actuator).
+that design as built (moldgen.calibrate.actuator).
 
 ``actuator`` is a click command of the ``calibrate`` group (moldgen/cli/calibrate.py).
 """
@@ -35,7 +35,7 @@ def actuator(data_file, design, material, mesh_size, fit_sheet, out, as_json) ->
     FILE.csv columns: input_volume_ml and/or pressure_kpa, optionally phi_deg and
     dome_height_mm.
     """
-    from moldgen.calibrate_actuator import (calibrate_actuator, material_toml, read_csv,
+    from moldgen.calibrate.actuator import (calibrate_actuator, material_toml, read_csv,
                                             spec_from_report, svg)
     from moldgen.errors import SpecError
     from moldgen.simulate.material import material as get_material
@@ -52,7 +52,7 @@ def actuator(data_file, design, material, mesh_size, fit_sheet, out, as_json) ->
     fit = calibrate_actuator(spec, data, material=mat, h=h, fit_sheet=fit_sheet, log=log)
     d = fit.to_dict()
     if out:
-        from moldgen.export import Staging
+        from moldgen.files.export import Staging
 
         with Staging(out) as st:
             st.add("material.toml", material_toml(fit).encode())

@@ -94,7 +94,7 @@ def _check_names(parts: list[str] | None, formats: list[str] | None) -> None:
     """Unknown part or format names: one error naming this command's option, before any work."""
     from moldgen.catalogue import requested_parts
     from moldgen.errors import SpecError
-    from moldgen.parts import normalize_formats
+    from moldgen.files.parts import normalize_formats
 
     for option, values, check in (("--parts", parts, requested_parts),
                                   ("--formats", formats, normalize_formats)):
@@ -172,7 +172,7 @@ def catalogue(template, config, parts, formats, out, jobs, scheduler, force, no_
     recorded with its error and the others go on; the exit code is 1 if any design failed.
     """
     from moldgen import catalogue as cat
-    from moldgen.spec import load_toml
+    from moldgen.spec.designspec import load_toml
 
     base: dict = {}
     grid_axes: dict = {}

@@ -23,7 +23,7 @@ def check(ctx: click.Context, files: tuple[str, ...], as_json: bool, no_thicknes
     walls thinner than 3 x 0.4 mm (sampled estimate).
     """
     from moldgen.errors import MoldgenError
-    from moldgen.filecheck import check_file, format_report
+    from moldgen.files.filecheck import check_file, format_report
 
     if len(files) == 1:  # one file: an unreadable one is the command's error (no traceback)
         reports, unreadable = [check_file(files[0], thickness=not no_thickness)], []

@@ -1,9 +1,9 @@
 """``moldgen design``: find theta (and what else the user frees) that meets a target, then build.
 
 By default (``--by simulate``) the search runs on the moulds as built: the section FE of the
-section the moulds make (moldgen.simdesign), the target met at ``--at-volume`` or
+section the moulds make (moldgen.design.simdesign), the target met at ``--at-volume`` or
 ``--at-pressure`` (default: the design's working pressure). ``--by plate`` keeps the paper's
-method: its analytic plate model with the DIC misfit (moldgen.inverse)."""
+method: its analytic plate model with the DIC misfit (moldgen.design.inverse)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import click
 
 from moldgen.cli.options import design_options, fabrication_options, spec_from_options
 from moldgen.errors import SpecError
-from moldgen.parts import FORMATS
+from moldgen.files.parts import FORMATS
 
 
 @click.command("design")
@@ -66,7 +66,7 @@ def design(target_angle, target_volume, free_text, by, at_volume, at_pressure, m
     requested tier meets the target); the rest of the design comes from the usual options or a --template. Only the
     closed-form model runs in the search (no CSG).
     """
-    from moldgen.inverse import find_design, parse_free
+    from moldgen.design.inverse import find_design, parse_free
 
     explicit_name = kwargs.get("name")
     if by == "simulate" and target_volume is not None and target_angle is None:
@@ -95,7 +95,7 @@ def design(target_angle, target_volume, free_text, by, at_volume, at_pressure, m
         base = dataclasses.replace(base, model="composite")
     result = find_design(base, kind=kind, target=target, free=parse_free(free_text))
     if tier in ("large", "fe"):
-        from moldgen.refine import refine
+        from moldgen.design.refine import refine
 
         result = refine(result, tier)
     if as_json:
@@ -125,7 +125,7 @@ def _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
                  mesh_size, coarse_mesh_size, envelope, as_json, kwargs):
     """``--by simulate``: the section-FE search; prints the result, returns the spec."""
     from moldgen import constants as C
-    from moldgen.simdesign import COARSE_H_MM, find_design_by_simulation, parse_free
+    from moldgen.design.simdesign import COARSE_H_MM, find_design_by_simulation, parse_free
     from moldgen.simulate.material import DEFAULT_MATERIAL, material as get_material
 
     if target_volume is not None or target_angle is None:
@@ -153,7 +153,7 @@ def _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
 
 
 def _echo_sim_table(result) -> None:
-    from moldgen.simdesign import PARAMETERS
+    from moldgen.design.simdesign import PARAMETERS
 
     s = result.spec
     d = result.to_dict()
@@ -185,7 +185,7 @@ def _echo_sim_table(result) -> None:
 
 
 def _echo_table(result) -> None:
-    from moldgen.inverse import QUANTITIES
+    from moldgen.design.inverse import QUANTITIES
 
     name, unit = QUANTITIES[result.kind]
     s = result.spec

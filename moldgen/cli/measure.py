@@ -53,7 +53,7 @@ def measure(photos, marker_mm, conditions, views, design, material, mesh_size, d
 
     spec = None
     if design:
-        from moldgen.calibrate_actuator import spec_from_report
+        from moldgen.calibrate.actuator import spec_from_report
 
         spec = spec_from_report(design)
     if kit:
@@ -98,7 +98,7 @@ def measure(photos, marker_mm, conditions, views, design, material, mesh_size, d
 
             for m, p in zip(res.measurements, res.predictions):
                 payload[f"{Path(m.photo).stem}.overlay.png"] = overlay_png(m, p)
-        from moldgen.export import Staging
+        from moldgen.files.export import Staging
 
         with Staging(Path(out).parent if str(Path(out).parent) else ".") as st:
             for name, data in payload.items():

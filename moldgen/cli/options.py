@@ -1,4 +1,4 @@
-"""The design commands' options, generated from :class:`~moldgen.spec.DesignSpec` field metadata
+"""The design commands' options, generated from :class:`~moldgen.spec.designspec.DesignSpec` field metadata
 (flag, type, default, range, help: spec.py is their one source), and their merge into a spec.
 
 Precedence: built-in defaults < ``--template`` < ``--config FILE.toml`` < explicit options.
@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import click
 
-from moldgen.spec import TEMPLATES, DesignSpec, load_toml, spec_from_mapping, template_path
+from moldgen.spec.designspec import TEMPLATES, DesignSpec, load_toml, spec_from_mapping, template_path
 
 __all__ = ["DESIGN_OPTIONS", "FAB_OPTIONS", "TEMPLATES", "template_path", "design_options",
            "fabrication_options", "spec_from_options", "option_help", "material_option"]
@@ -20,9 +20,9 @@ _TYPES = {"float": float, "int": int, "str": str}
 
 
 def option_help(f: dataclasses.Field) -> str:
-    """``Doc, in RANGE [default].`` from a field's metadata (moldgen.schema.field_help: the CLI
+    """``Doc, in RANGE [default].`` from a field's metadata (moldgen.spec.schema.field_help: the CLI
     and the web schema say the same)."""
-    from moldgen.schema import field_help
+    from moldgen.spec.schema import field_help
 
     return field_help(f)
 

@@ -76,10 +76,6 @@ def _table(d) -> str:
     return "\n".join(lines)
 
 
-def _json(d) -> dict:
-    return {**d.to_dict(), "spec": d.spec.to_dict()}
-
-
 @click.command(help="Predict the doming angle, dome height and cavity volume of the moulds as "
                "built (the section FE at 4 mL and at the working pressure), with the paper's "
                "plate model beside it.")
@@ -104,7 +100,7 @@ def predict(as_json: bool, by: str, profile_out: str | None, material: str, **kw
         load_material(material)    # a bad name or file: one line, before the FE
         d = run(spec, material=material)
     if as_json:
-        click.echo(json.dumps(_json(d), allow_nan=False))
+        click.echo(json.dumps(d.to_json(), allow_nan=False))
     else:
         click.echo(_table(d))
     p = d.plate

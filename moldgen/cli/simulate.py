@@ -68,7 +68,7 @@ def simulate(pressure, volume, material, mesh_size, channel_face, bond_film, top
     data = sim.to_dict()
     data["warnings"] = output.warnings(sim)
     if out:
-        from moldgen.export import Staging
+        from moldgen.files.export import Staging
 
         with Staging(out) as st:
             for name, blob in output.files(sim).items():

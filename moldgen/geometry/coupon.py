@@ -1,5 +1,5 @@
 """The test coupon's mould: a dumbbell after ASTM D412 die C (dimensions in
-:mod:`moldgen.coupon_dims`), cast from the same batch as the actuator's layers so that
+:mod:`moldgen.spec.coupon`), cast from the same batch as the actuator's layers so that
 ``moldgen calibrate coupon`` measures the user's own silicone.
 
 An open tray printed flat side down, like the top mould: the dumbbell's outline (narrow section,
@@ -26,9 +26,9 @@ import math
 import numpy as np
 
 from moldgen import constants as C
-from moldgen import coupon_dims as D
+from moldgen.spec import coupon as D
 from moldgen.geometry import kernel as K
-from moldgen.geometry.moulds import MouldPart, largest_body
+from moldgen.geometry.mould_common import MouldPart, largest_body
 
 #: The gauge ticks on the mould floor, mm: 1.5 nozzle lines wide (prints as a solid rib), 0.4 mm
 #: tall (a groove a caliper tip finds; 13 % of the thickness, only at the edges), 1.5 mm long

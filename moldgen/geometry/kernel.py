@@ -16,7 +16,7 @@ from typing import Iterator, Sequence
 import manifold3d as m3d
 import numpy as np
 
-from moldgen.checks import kernel
+from moldgen.files.checks import kernel
 from moldgen.geometry.tessellation import circle_polygon
 
 #: Vertices closer than this are merged (manifold ``simplify``) before export: 1e-4 mm is 600x
@@ -35,7 +35,7 @@ ManifoldError: type[Exception] | tuple[()] = getattr(m3d, "ManifoldError", ())
 @contextlib.contextmanager
 def raised_as(part: str, step: str) -> Iterator[None]:
     """A kernel error raised inside (manifold3d 4) as the GeometryError that
-    :func:`moldgen.checks.kernel` raises for the same status (3.5)."""
+    :func:`moldgen.files.checks.kernel` raises for the same status (3.5)."""
     try:
         yield
     except ManifoldError as exc:

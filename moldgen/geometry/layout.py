@@ -1,4 +1,5 @@
-"""The spiral channel: centreline, validation, swept rib cross-sections and analytic volume.
+"""The spiral channel: centreline and validation (its cross-sections and analytic volume are
+:mod:`moldgen.geometry.channel_volume`, the swept rib :mod:`moldgen.geometry.sweep`).
 
 numpy only (no CAD kernel): ``moldgen predict``-like callers and the tests can use it cheaply.
 
@@ -41,6 +42,7 @@ import numpy as np
 
 from moldgen import constants as C
 from moldgen.errors import SpecError
+from moldgen.geometry.channel_volume import _spiral_volume, _start_wedge
 from moldgen.geometry.port import PortLayout
 
 #: Smallest cut-out radius of an annulus, mm: its core is a printed post, and a post under 2 mm
@@ -64,8 +66,6 @@ MIN_GRADIENT_LAYERS = 5
 #: (inner edge >= 3 mm) are unaffected at the default 0.05 mm.
 RIB_TOL_PER_INNER_RADIUS = 1.0 / 16.0
 
-#: Gauss-Legendre nodes for the analytic integrals (exact to ~1e-12 on these smooth integrands).
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 
 
 @dataclass(frozen=True)
@@ -220,7 +220,7 @@ class ChannelLayout(Spiral):
 
 # --------------------------------------------------------------------------------------------
 def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayout:
-    """Compute and validate the channel of a :class:`~moldgen.spec.DesignSpec`.
+    """Compute and validate the channel of a :class:`~moldgen.spec.designspec.DesignSpec`.
 
     Raises :class:`~moldgen.errors.SpecError` naming the parameter to change when the spiral
     has fewer than one turn, overlaps itself or folds, when a channel height, roof, wall or the
@@ -385,76 +385,3 @@ def spiral_length(lay: Spiral) -> float:
         return (r * q + b * b * math.log(r + q)) / (2.0 * b)
 
     return F(lay.r_end) - F(lay.r_start)
-
-
-# --- cross-sections and analytic volume -----------------------------------------------------
-def _section_edges(lay: Spiral, p, nn, width):
-    """Top-edge offsets (u_in, u_out) and heights (H_in, H_out) of cross-sections.
-
-    The rib side walls go from (+-w/2, 0) on the floor to (u_top, H) at the top, with
-    ``|u_top| = w/2 - H tan(draft)`` and H the top height at that point: a fixed point, solved
-    by iteration (converges at once, since dH/du tan(draft) << 1).
-    """
-    half = width / 2.0
-    u_in, u_out = -half, half
-    for _ in range(4):
-        h_in = lay.height(np.linalg.norm(p + u_in[..., None] * nn, axis=-1))
-        h_out = lay.height(np.linalg.norm(p + u_out[..., None] * nn, axis=-1))
-        u_in = -(half - h_in * lay.tan_draft)
-        u_out = half - h_out * lay.tan_draft
-    return u_in, u_out, h_in, h_out
-
-
-def _quad_area_moment(half, u_in, u_out, h_in, h_out):
-    """Area and first u-moment of the section (-half,0),(half,0),(u_out,h_out),(u_in,h_in)."""
-    xs = np.stack([-half, half, u_out, u_in], axis=-1)
-    zs = np.stack([np.zeros_like(half), np.zeros_like(half), h_out, h_in], axis=-1)
-    x1, z1 = np.roll(xs, -1, axis=-1), np.roll(zs, -1, axis=-1)
-    cross = xs * z1 - x1 * zs
-    area = 0.5 * cross.sum(-1)
-    mom = (cross * (xs + x1)).sum(-1) / 6.0
-    return area, mom
-
-
-def _gauss(fn, a: float, b: float, pieces: int) -> float:
-    edges = np.linspace(a, b, pieces + 1)
-    mid = 0.5 * (edges[1:] + edges[:-1])[:, None]
-    half = 0.5 * (edges[1:] - edges[:-1])[:, None]
-    x = (mid + half * _GL_X[None, :]).ravel()
-    wts = (half * _GL_W[None, :]).ravel()
-    return float(np.dot(fn(x), wts))
-
-
-def _spiral_volume(lay: Spiral) -> tuple[float, float]:
-    """Exact band volume and the simple ``integral (w h - h^2 tan(draft)) ds`` (mm^3): the
-    latter is ``w integral h ds`` without draft and leaves out the curvature term."""
-    b = lay.b
-
-    def integrand(phi, simple=False):
-        p, _, nn, kappa = lay.spiral_frame(phi)
-        r = lay.r_start + b * phi
-        ds = np.sqrt(r * r + b * b)
-        if simple:  # w h, less the draft's two triangles h^2 tan(draft); no curvature term
-            h = lay.height(r)
-            return (lay.width * h - h * h * lay.tan_draft) * ds
-        half = np.full_like(phi, lay.width / 2.0)
-        u_in, u_out, h_in, h_out = _section_edges(lay, p, nn, 2 * half)
-        area, mom = _quad_area_moment(half, u_in, u_out, h_in, h_out)
-        return (area + kappa * mom) * ds
-
-    pieces = max(8, int(lay.phi_end / 0.25))
-    vol = _gauss(integrand, 0.0, lay.phi_end, pieces)
-    simple = _gauss(lambda x: integrand(x, True), 0.0, lay.phi_end, pieces)
-    return vol, simple
-
-
-def _start_wedge(lay: Spiral) -> float:
-    """Volume the drafted inner end face takes off the band: the face leans back by
-    ``z tan(draft)`` at height z over the section's width ``w - 2 z tan(draft)`` (its height
-    taken at the centreline; the tilt across the 3 mm section changes it by < 1e-3 mm^3)."""
-    td, H, w = lay.tan_draft, lay.height_start, lay.width
-    return td * (w * H ** 2 / 2.0 - 2.0 * td * H ** 3 / 3.0)
-
-
-# The swept rib's mesh lives in moldgen.geometry.sweep (numpy only); re-exported here.
-from moldgen.geometry.sweep import _spiral_params, rib_sections, sweep_mesh  # noqa: E402,F401

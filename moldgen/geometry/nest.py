@@ -13,9 +13,9 @@ height) and the nest keeps it concentric with the bottom layer within the cleara
 between the cup and the nest is the visible fill line. An annulus core continues through the
 nest, NEST_CLEARANCE_MM inside the top layer's hole and drafted like it.
 
-**The sheet** (a design with a reinforcing sheet, :mod:`moldgen.construction`): once the
+**The sheet** (a design with a reinforcing sheet, :mod:`moldgen.spec.construction`): once the
 strain-limiting layer has cured, the sheet -- cut from the 1:1 outline file
-(:mod:`moldgen.outline`) to the nest's radius at the fill level less SHEET_CLEARANCE_MM (and,
+(:mod:`moldgen.fabrication.outline`) to the nest's radius at the fill level less SHEET_CLEARANCE_MM (and,
 on an annulus, round the core at the fill level plus SHEET_CLEARANCE_MM) -- is dropped into the
 nest onto the cured layer: the nest wall (and the core) locate it, concentric within
 SHEET_CLEARANCE_MM, and the bond film poured over it to the seat wets it through and bonds the
@@ -35,7 +35,7 @@ from moldgen.geometry import kernel as K
 from moldgen.geometry import volumes
 from moldgen.geometry.layout import ChannelLayout
 from moldgen.geometry.volumes import sheet_plan
-from moldgen.geometry.moulds import (MouldPart, drafted_cavity, largest_body, notch_angles,
+from moldgen.geometry.mould_common import (MouldPart, drafted_cavity, largest_body, notch_angles,
                                      outline, pry_notches)
 
 #: The fill gauge: a notch in the nest wall, FILL_GAUGE_WIDTH_MM wide, in two steps each

@@ -57,7 +57,7 @@ def rib_sections(lay, embed: float = C.CSG_OVERLAP_MM):
     vk[1:-1] = 0.5 * (fac[1:] + fac[:-1])
     vs[1:-1] = 0.5 * (shift[1:] + shift[:-1])
 
-    from moldgen.geometry.layout import _section_edges
+    from moldgen.geometry.channel_volume import _section_edges
 
     u_in, u_out, h_in, h_out = _section_edges(lay, pts, nrm, width)
     half_b = width / 2.0 + embed * lay.tan_draft

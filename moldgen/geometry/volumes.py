@@ -115,7 +115,7 @@ class SheetPlan:
     z0_mm: float
     thickness_mm: float
     material: str
-    #: a petal sheet (moldgen.construction.Sheet): N radial slits from the rim in to
+    #: a petal sheet (moldgen.spec.construction.Sheet): N radial slits from the rim in to
     #: petal_root_mm, each opened into a gore of width gore_rim_mm at the rim (0: a whole sheet)
     petals: int = 0
     petal_root_mm: float = 0.0
@@ -171,7 +171,7 @@ def sheet_plan(spec) -> SheetPlan | None:
     The nest wall (radius R + NEST_CLEARANCE_MM at the seat, drafted) and, on an annulus, the
     core (R_in - NEST_CLEARANCE_MM at the seat) locate it at the fill level, one bond film
     below the seat."""
-    from moldgen.construction import construction
+    from moldgen.spec.construction import construction
 
     sheet = construction(spec).sheet
     if sheet is None:

@@ -37,9 +37,9 @@ A4 = (210.0, 297.0)
 
 
 def measure_section_markdown() -> str:
-    """The casting sheet's "Measure" section (Markdown): moldgen.casting holds the text, so a
+    """The casting sheet's "Measure" section (Markdown): moldgen.fabrication.casting holds the text, so a
     build imports nothing of moldgen.measure."""
-    from moldgen.casting import measure_section_markdown as text
+    from moldgen.fabrication.casting import measure_section_markdown as text
 
     return text()
 
@@ -183,7 +183,7 @@ def _pdf_esc(s: str) -> str:
 # --- the stand --------------------------------------------------------------------------------
 def actuator_dims(spec=None) -> dict:
     """R, total thickness, tab width, tab thickness, tab reach beyond the rim (mm)."""
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     spec = spec or DesignSpec()
     d = {"R": float(spec.R), "thickness": float(spec.h_s + spec.h_f),
@@ -262,8 +262,8 @@ def _rect(x0, y0, x1, y1) -> np.ndarray:
 
 def write_kit(folder: str | Path, spec=None, marker_mm: float | None = None) -> list[str]:
     """Write photo-sheet.svg, photo-sheet.pdf, photo-stand.stl and photo-kit.md; the names."""
-    from moldgen import stl
-    from moldgen.export import Staging
+    from moldgen.files import stl
+    from moldgen.files.export import Staging
     from moldgen.measure import MeasureError
 
     mm = DEFAULT_MARKER_MM if marker_mm is None else float(marker_mm)

@@ -9,8 +9,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from moldgen.model import closed_form as cf
-from moldgen.profiles import Profile, profile_for_spec
-from moldgen.spec import EXTRA_MODEL_NAMES, LINEAR_MODEL_NAMES
+from moldgen.spec.profiles import Profile, profile_for_spec
+from moldgen.spec.designspec import EXTRA_MODEL_NAMES, LINEAR_MODEL_NAMES
 
 #: Linear small-deflection plate theory takes rotation = slope; a warning is attached when the rim
 #: slope of the reported model exceeds this (rad, ~20 deg: tan and the angle differ by 4 %).
@@ -48,7 +48,7 @@ EXTRA_TIERS = EXTRA_MODEL_NAMES         # computed only on request
 
 @dataclass(frozen=True)
 class Prediction:
-    """Model output for one :class:`~moldgen.spec.DesignSpec`.
+    """Model output for one :class:`~moldgen.spec.designspec.DesignSpec`.
 
     Angles in degrees, lengths in mm, volumes in mL. ``*_thin`` is the paper's thin-film model,
     ``*_composite`` the finite-thickness bilayer; the unsuffixed values are those of ``model``.
@@ -203,7 +203,7 @@ def _scales(spec, model: str) -> float:
 
 def predict_profile(spec, profile: Profile, *, n_points: int = PROFILE_POINTS,
                     tiers: tuple[str, ...] = ()) -> Prediction:
-    """Like :func:`predict` with an explicit :class:`~moldgen.profiles.Profile`."""
+    """Like :func:`predict` with an explicit :class:`~moldgen.spec.profiles.Profile`."""
     x0 = spec.rin
     h, e0, e1 = profile.segments(x0)
     phi_h, height_h, vol_h = (float(v) for v in cf.functionals(x0, h, e0, e1, spec.nu))
@@ -221,7 +221,7 @@ def predict_profile(spec, profile: Profile, *, n_points: int = PROFILE_POINTS,
         u.setflags(write=False)
         out[f"u_z_mm_{model}"] = u
     warnings = list(profile.warnings)
-    from moldgen.simulate.direction import doming_warning
+    from moldgen.model.direction import doming_warning
 
     direction = doming_warning(spec)
     if direction:

@@ -201,7 +201,7 @@ def solve(x0: float, h, e0, e1, nu: float, *, tol: float = 1e-11, n_init: int = 
 
 
 def solve_profile(profile, x0: float, nu: float, **kw) -> BVPResult:
-    """Solve for a :class:`~moldgen.profiles.Profile` on the layer [x0, 1]."""
+    """Solve for a :class:`~moldgen.spec.profiles.Profile` on the layer [x0, 1]."""
     h, e0, e1 = profile.segments(x0)
     return solve(x0, h, e0, e1, nu, **kw)
 
@@ -209,7 +209,7 @@ def solve_profile(profile, x0: float, nu: float, **kw) -> BVPResult:
 def predict_bvp(spec, profile=None, **kw) -> dict[str, float]:
     """phi (deg), dome height (mm) and cavity volume (mL) of both models by the BVP route."""
     from moldgen.model.closed_form import spec_curvature_factor
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     prof = profile if profile is not None else profile_for_spec(spec)
     res = solve_profile(prof, spec.rin, spec.nu, **kw)

@@ -336,7 +336,7 @@ def curvature_factor(model: str, h_s, h_f, E_f, E_s, nu):
     raise ValueError(model)
 
 
-# --- the layer stack as built (moldgen.construction) ----------------------------------------------
+# --- the layer stack as built (moldgen.spec.construction) ----------------------------------------------
 def stack_moments(h_s, h_f, E_f, E_s, S, t, film):
     """Laminate of the stack as built, per (1 - nu^2): E_f [0, p], E_s [p, h_f] (the sheet's
     own thickness, wetted through, and the bond film), E_s [h_f, h_f + h_s] (the channelled
@@ -381,7 +381,7 @@ def stack_curvature_factor(model: str, h_s, h_f, E_f, E_s, nu, S, t, film):
 
 def stack_args(spec) -> tuple[float, float, float]:
     """(S kPa mm, t mm, film mm) of ``spec``'s construction for :func:`stack_curvature_factor`."""
-    from moldgen.construction import construction
+    from moldgen.spec.construction import construction
 
     c = construction(spec)
     if c.sheet is None:

@@ -11,7 +11,7 @@ Problem
   isotropic *in-plane* expansion, exactly the misfit the composite plate carries (its eigen-moment
   E'(1+nu) eps is that of an in-plane eigenstrain under plane stress; an eps*_zz would only
   thicken the layer, which plate theory cannot see). ``eps`` is the piecewise-linear
-  :class:`~moldgen.profiles.Profile`, unchanged through the thickness. The choice matters for
+  :class:`~moldgen.spec.profiles.Profile`, unchanged through the thickness. The choice matters for
   the faces, not for the reference surface: with eps*_zz = eps as well (``eigenstrain=
   "isotropic"``) the templates' neutral-plane phi moves by < 1 % but the strain-limiting face's
   rim slope by -12 to -44 % and its volume by -14 to -23 % (docs/model-fe.md, section 5), since
@@ -382,7 +382,7 @@ def default_mesh_size(spec) -> float:
 
 def solve_fe(spec, profile, *, mesh_size: float | None = None,
              eigenstrain: str = "in_plane", extra_z: tuple[float, ...] = ()) -> FEResult:
-    """FE of ``spec`` with the misfit ``profile`` (a moldgen.profiles.Profile of x = r/R).
+    """FE of ``spec`` with the misfit ``profile`` (a moldgen.spec.profiles.Profile of x = r/R).
 
     ``eigenstrain``: "in_plane" (eps*_rr = eps*_tt = eps, the composite plate's misfit; the
     default) or "isotropic" (also eps*_zz = eps: the layer thickens as well), for comparison.
@@ -463,7 +463,7 @@ def fe_band(spec, profile=None) -> float:
     Design is outside composite's 5 % band when (h_s + h_f) / R > fe_band(spec).
     """
     if profile is None:
-        from moldgen.profiles import profile_for_spec
+        from moldgen.spec.profiles import profile_for_spec
 
         profile = profile_for_spec(spec)
     _, e0, e1 = profile.segments(spec.rin)

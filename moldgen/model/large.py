@@ -94,7 +94,7 @@ class Laminate:
 
 
 def laminate(spec) -> Laminate:
-    """The stack as built (moldgen.construction; the sheet a membrane ply) about its neutral
+    """The stack as built (moldgen.spec.construction; the sheet a membrane ply) about its neutral
     plane (:func:`~moldgen.model.closed_form.stack_moments`)."""
     nu = spec.nu
     EA, z_n, D, _ = cf.stack_moments(spec.h_s, spec.h_f, spec.E_f, spec.E_s, *cf.stack_args(spec))
@@ -270,7 +270,7 @@ def solve_large(spec, profile=None, *, formulation: str = "reissner", pressure_k
     :class:`LargeModelError` when continuation stalls."""
     from scipy.integrate import solve_bvp
 
-    from moldgen.profiles import profile_for_spec
+    from moldgen.spec.profiles import profile_for_spec
 
     if formulation not in FORMULATIONS:
         raise ValueError(formulation)

@@ -16,9 +16,9 @@ import numpy as np
 from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.model import closed_form as cf
-from moldgen.profiles import peak_position
-from moldgen.construction import SHEETS, DEFAULT_STRAIN_LIMITER, sheet_material
-from moldgen.spec import DesignSpec
+from moldgen.spec.profiles import peak_position
+from moldgen.spec.construction import SHEETS, DEFAULT_STRAIN_LIMITER, sheet_material
+from moldgen.spec.designspec import DesignSpec
 
 _DEFAULT_SHEET = SHEETS[DEFAULT_STRAIN_LIMITER]
 
@@ -81,7 +81,7 @@ def predict_many(R=38.0, rin=0.0, h_s=9.0, h_f=1.0, theta=0.0, strain=0.2, nu=C.
     strain limiter's sheet (default: the default construction's); :func:`sheet_args` gives
     them for a spec. ``profile`` is ``"calibrated"`` (triangle on [R_in, R], peak ``strain`` at the
     theta-interpolated position) or ``"uniform"`` (eps = ``strain``). ``validate`` checks every
-    element against the :class:`~moldgen.spec.DesignSpec` ranges (SpecError naming the
+    element against the :class:`~moldgen.spec.designspec.DesignSpec` ranges (SpecError naming the
     parameter); switch it off inside a search loop whose bounds are already valid.
     """
     args = dict(R=R, rin=rin, h_s=h_s, h_f=h_f, theta=theta, strain=strain, nu=nu, E_f=E_f,

@@ -6,7 +6,7 @@ base, as ``--template`` is for the CLI):
 - ``GET /``: the page; ``GET /static/...``: its script, style and the vendored three.js.
 - ``GET /openapi.json``: this API as OpenAPI 3.0, from the same field metadata
   (:mod:`moldgen.serve.openapi`).
-- ``GET /api/schema``: every DesignSpec field (:func:`moldgen.schema.spec_schema`), the
+- ``GET /api/schema``: every DesignSpec field (:func:`moldgen.spec.schema.spec_schema`), the
   templates' fields, the part and picture names.
 - ``POST /api/predict``: ``moldgen predict --json``'s object (the as-built prediction).
 - ``POST /api/build``: a zip of the files ``moldgen build`` writes (``<name>/...``).
@@ -170,7 +170,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
     def build_zip(req: inputs.BuildRequest) -> bytes:
         """``build_design(spec, options, out=fresh dir)`` in two halves: the build in memory
         (concurrent), then its files written by the same ``write_result`` one request at a time
-        (moldgen.export reads the process umask by setting it, which threads must not
+        (moldgen.files.export reads the process umask by setting it, which threads must not
         interleave); then the directory, zipped, and removed."""
         from moldgen.build import build_design, write_result
 
@@ -207,7 +207,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         return meshes.get(spec.digest(version), make)
 
     async def parts(request: Request) -> JSONResponse:
-        from moldgen.parts import PART_KEYS, default_parts
+        from moldgen.files.parts import PART_KEYS, default_parts
 
         spec = query_spec(request)
         return JSONResponse({"name": spec.name, "parts": [
@@ -231,7 +231,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         spec = query_spec(request)
 
         def make():
-            from moldgen.preview import preview_files
+            from moldgen.fabrication.preview import preview_files
 
             return list(preview_files(spec).values())
         svgs = await run_in_threadpool(pictures.get, spec.digest(version), make)
@@ -332,9 +332,9 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
 
 
 def _schema() -> dict:
-    from moldgen.parts import PART_KEYS
-    from moldgen.schema import spec_schema
-    from moldgen.spec import TEMPLATES, load_toml, template_path
+    from moldgen.files.parts import PART_KEYS
+    from moldgen.spec.schema import spec_schema
+    from moldgen.spec.designspec import TEMPLATES, load_toml, template_path
 
     fields = []
     for f in spec_schema():
@@ -351,7 +351,6 @@ def _schema() -> dict:
 def _predict(spec) -> dict:
     """What ``moldgen predict --json`` prints: the moulds as built (the section FE, through the
     simulation cache) and the plate block (moldgen.prediction)."""
-    from moldgen.cli.predict import _json
     from moldgen.prediction import predict
 
-    return _json(predict(spec))
+    return predict(spec).to_json()

@@ -1,7 +1,7 @@
 """What a request may ask for: a spec (JSON object or query string), build options, names.
 
 No web framework here: plain functions from request data to a validated
-:class:`~moldgen.spec.DesignSpec` (or :class:`~moldgen.errors.SpecError`, whose message the
+:class:`~moldgen.spec.designspec.DesignSpec` (or :class:`~moldgen.errors.SpecError`, whose message the
 API returns with HTTP 422, exactly as the CLI prints it).
 
 What the server refuses that the CLI accepts, because it would let a request reach the file
@@ -16,11 +16,11 @@ import re
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from moldgen import spec as _spec
+from moldgen.spec import designspec as _spec
 from moldgen.errors import SpecError
-from moldgen.parts import PART_KEYS, PARTS
-from moldgen.schema import spec_schema
-from moldgen.spec import (FIELD_NAMES, PROFILE_NAMES, TEMPLATES, DesignSpec, load_template,
+from moldgen.files.parts import PART_KEYS, PARTS
+from moldgen.spec.schema import spec_schema
+from moldgen.spec.designspec import (FIELD_NAMES, PROFILE_NAMES, TEMPLATES, DesignSpec, load_template,
                           spec_from_mapping)
 
 #: Strain profiles the server evaluates (no file).

@@ -1,6 +1,6 @@
 """``GET /openapi.json``: moldgen serve's API as an OpenAPI 3.0 document.
 
-Generated, like ``GET /api/schema``, from :func:`moldgen.schema.spec_schema` -- the DesignSpec
+Generated, like ``GET /api/schema``, from :func:`moldgen.spec.schema.spec_schema` -- the DesignSpec
 field metadata every CLI option comes from: each field is a JSON body property and a query
 parameter with its type, range (``minimum``/``maximum``, open ends ``exclusive*``), choices
 (``enum``) and, for ``name``, the spec's one name rule (``pattern``, ``maxLength``). A field
@@ -49,7 +49,7 @@ def _field_schema(f) -> dict[str, Any]:
 def _metadata(name: str) -> dict:
     import dataclasses
 
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     return dict(next(f.metadata for f in dataclasses.fields(DesignSpec) if f.name == name))
 
@@ -63,13 +63,13 @@ def _max_length(pattern: str) -> int | None:
 
 
 def _fields() -> dict[str, dict]:
-    from moldgen.schema import spec_schema
+    from moldgen.spec.schema import spec_schema
 
     return {f.name: _field_schema(f) for f in spec_schema()}
 
 
 def _body(extra: dict[str, dict]) -> dict:
-    from moldgen.spec import TEMPLATES
+    from moldgen.spec.designspec import TEMPLATES
 
     props = {**_fields(), inputs.TEMPLATE_KEY: {"type": "string", "enum": list(TEMPLATES)},
              **extra}
@@ -78,7 +78,7 @@ def _body(extra: dict[str, dict]) -> dict:
 
 
 def _query() -> list[dict]:
-    from moldgen.spec import TEMPLATES
+    from moldgen.spec.designspec import TEMPLATES
 
     params = [{"name": k, "in": "query", "required": False, "schema": s}
               for k, s in _fields().items()]
@@ -95,7 +95,7 @@ def _responses(ok: str, media: str, schema: dict | None = None) -> dict:
 
 def document() -> dict[str, Any]:
     import moldgen
-    from moldgen.parts import FORMATS, PARTS
+    from moldgen.files.parts import FORMATS, PARTS
     from moldgen.serve.jobs import KINDS, MESH_SIZE_RANGE_MM
 
     lo, hi = MESH_SIZE_RANGE_MM

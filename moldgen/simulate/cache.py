@@ -44,8 +44,9 @@ CACHE_FORMAT = 2
 CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/section.py",
                 "simulate/crossing.py", "simulate/material.py", "simulate/stability.py",
                 "simulate/harmonic_terms.py", "simulate/spectrum.py",
-                "simulate/stability_const.py", "simulate/bifurcation.py", "construction.py",
-                "geometry/layout.py", "constants.py", "spec.py")
+                "simulate/stability_const.py", "simulate/bifurcation.py",
+                "spec/construction.py", "geometry/layout.py", "constants.py",
+                "spec/designspec.py")
 _OFF = ("off", "0", "none", "no", "false")
 
 

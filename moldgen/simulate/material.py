@@ -707,7 +707,7 @@ def load_material(name_or_path) -> Material:
     if not (key.endswith(".toml") or os.sep in key or os.path.exists(key)):
         raise SpecError("--material", key, "one of " + ", ".join(MATERIALS)
                         + " or a material TOML file")
-    from moldgen.tomlfile import read_toml
+    from moldgen.spec.tomlfile import read_toml
 
     if not os.path.exists(key):
         raise SpecError("--material", key, "a named material or an existing TOML file")

@@ -114,7 +114,7 @@ def warnings(sim) -> list[str]:
 def files(sim) -> dict[str, bytes]:
     """The files ``moldgen simulate --out`` writes (and a catalogue design's): name -> bytes.
     simulate.json is :meth:`Simulation.to_dict` with the run's ``warnings``."""
-    from moldgen.export import json_bytes
+    from moldgen.files.export import json_bytes
 
     data = sim.to_dict()
     data["warnings"] = warnings(sim)

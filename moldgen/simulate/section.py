@@ -51,7 +51,7 @@ class Section:
     layout_volume_ml: float = 0.0   # the spiral's (layout) channel volume, for comparison
     E_ratio: float = 1.0            # E_f / E_s: modulus factor of the strain-limiting layer
     turns: float = 0.0
-    #: the reinforcing sheet (moldgen.construction): a membrane at height sheet_z (its
+    #: the reinforcing sheet (moldgen.spec.construction): a membrane at height sheet_z (its
     #: mid-height, inside the bond film) of in-plane stiffness sheet_stiffness (E*t, kPa mm),
     #: Poisson's ratio sheet_poisson, wrinkling in compression beyond sheet_wrinkle_strain;
     #: sheet_z None: no sheet
@@ -60,7 +60,7 @@ class Section:
     sheet_poisson: float = 0.0
     sheet_wrinkle_strain: float = 0.0
     sheet_key: str = "none"
-    #: a petal sheet (moldgen.construction.Sheet): petal count (0: a whole sheet) and the
+    #: a petal sheet (moldgen.spec.construction.Sheet): petal count (0: a whole sheet) and the
     #: radius the slits run in to
     sheet_petals: int = 0
     sheet_petal_radius: float = 0.0
@@ -132,7 +132,7 @@ def section_from_spec(spec, *, channel_face: str = "bonded", bond: float | None 
     if channel_face == "top" and not (0.0 < top_roof and spec.h_s - lay.h_max - top_roof > 0):
         raise SpecError("--top-roof", top_roof,
                         f"a roof in (0, {spec.h_s - lay.h_max:g}) mm (h_s - h_max)")
-    from moldgen.construction import construction
+    from moldgen.spec.construction import construction
 
     sheet = construction(spec).sheet
     extra = {}

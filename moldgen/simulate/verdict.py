@@ -155,7 +155,7 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
              stability: bool = True) -> AsBuilt:
     """The verdict of ``spec``'s moulds as built (see the module docstring); ``stability``
     False: no check against the non-axisymmetric harmonics (the envelope then ignores them)."""
-    from moldgen.construction import describe
+    from moldgen.spec.construction import describe
     from moldgen.simulate.cache import simulate  # cached by spec digest + options
 
     t0 = time.perf_counter()

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from moldgen import constants as C
-from moldgen import coupon_dims
+from moldgen.spec import coupon as coupon_dims
 from moldgen.errors import MoldgenError, shown
 from moldgen.simulate.material import MATERIALS, Material
 

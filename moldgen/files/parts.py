@@ -105,7 +105,7 @@ def checked_3mf(objects: Sequence[tuple[str, Any, Any, tuple[float, float]]], ti
                 who: str = "3MF", metadata=None) -> bytes:
     """3MF bytes of ``(name, vertices, faces, (dx, dy))`` objects, read back: every object must
     come back under its name with all its triangles (GeometryError naming it otherwise)."""
-    from moldgen import export
+    from moldgen.files import export
 
     data = export.threemf_bytes(objects, title=title, metadata=metadata)
     got = export.read_3mf_names(data)

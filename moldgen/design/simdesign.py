@@ -8,7 +8,7 @@ One FE run per evaluated design (``simulate(spec, volumes=[V])`` or ``pressures=
 1. **Coarse mesh** (:data:`COARSE_H_MM`): phi at the start design and at both ends of the free
    parameter's range. A sign change of phi - target between adjacent points brackets a
    solution; the bracket nearest the start is refined by the Illinois variant of regula falsi
-   (:func:`moldgen.inverse._illinois`'s iteration, at most :data:`MAX_COARSE_ITER` runs) to
+   (:func:`moldgen.design.inverse._illinois`'s iteration, at most :data:`MAX_COARSE_ITER` runs) to
    :data:`COARSE_TOL_DEG`. A design the FE cannot bring to the load (limit point, ballooning
    skin, no convergence, or a layout that does not fit) is infeasible; the feasible range is
    then bisected toward it (:data:`MAX_BOUNDARY_BISECTIONS`).
@@ -24,7 +24,7 @@ One FE run per evaluated design (``simulate(spec, volumes=[V])`` or ``pressures=
 theta is always free, within :data:`SIM_THETA_RANGE_DEG`; ``free`` adds h_f, h_c, channel width,
 channel wall or the sheet's stiffness, searched in that order only when the previous ones
 cannot reach the target (the design nearest the start: fewest parameters changed).
-An unreachable target raises :class:`~moldgen.inverse.UnreachableTarget` naming the closest
+An unreachable target raises :class:`~moldgen.design.inverse.UnreachableTarget` naming the closest
 design and what limits it (a range end, or the limit the FE ran into).
 
 No warm start across designs: ``simulate()``'s API starts every run from the unloaded state
@@ -41,8 +41,8 @@ from typing import Callable, Sequence
 
 from moldgen import constants as C
 from moldgen.errors import SpecError
-from moldgen.inverse import UnreachableTarget
-from moldgen.spec import DesignSpec
+from moldgen.design.inverse import UnreachableTarget
+from moldgen.spec.designspec import DesignSpec
 
 #: The theta window of the simulation search, deg: the paper's tilts (-1.5, +1.5 deg) three
 #: times over. The plate model's window (inverse: the calibrated profile's -1.5..3 deg) does not
@@ -77,7 +77,7 @@ _ALIASES = {"hf": "hf", "h_f": "hf", "hc": "hc", "h_c": "hc", "channelwidth": "c
             "channelwall": "channel_wall", "wall": "channel_wall",
             "channel_wall": "channel_wall", "sheet": "sheet", "sheetstiffness": "sheet",
             "sheet_stiffness": "sheet", "theta": "theta"}
-#: Sheet stiffness window, N/mm: from a soft fabric (silk ~70, moldgen.construction.SHEETS)
+#: Sheet stiffness window, N/mm: from a soft fabric (silk ~70, moldgen.spec.construction.SHEETS)
 #: down a decade, up to 2.5x paper's 400.
 SHEET_RANGE_N_PER_MM = (5.0, 1000.0)
 #: Channel width and wall: the layout's minimum up to this, mm.
@@ -120,7 +120,7 @@ def parameter_range(base: DesignSpec, name: str) -> tuple[float, float]:
 
 def current_value(spec: DesignSpec, name: str) -> float:
     if name == "sheet":
-        from moldgen.construction import construction
+        from moldgen.spec.construction import construction
 
         sheet = construction(spec).sheet
         return sheet.stiffness_kpa_mm / 1e3 if sheet is not None else 0.0

@@ -4,7 +4,7 @@
 (random data, a truncated binary STL, a text file, a ZIP archive without a 3D model, a model
 that is not XML) are named in one line -- what is wrong with the file -- instead of surfacing
 as a reader's exception (or an encoding detector's missing import). Standard library and
-:mod:`moldgen.stl` only.
+:mod:`moldgen.files.stl` only.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def text(data: bytes) -> str | None:
 
 
 def is_binary_stl(data: bytes) -> bool:
-    from moldgen import stl
+    from moldgen.files import stl
 
     n = stl.declared_triangles(data)
     return n is not None and len(data) == stl.HEADER_BYTES + stl.RECORD.itemsize * n
@@ -51,7 +51,7 @@ def _first_line(txt: str) -> str:
 
 
 def _stl_problem(data: bytes) -> str | None:
-    from moldgen import stl
+    from moldgen.files import stl
 
     n = stl.declared_triangles(data)
     want = None if n is None else stl.HEADER_BYTES + stl.RECORD.itemsize * n

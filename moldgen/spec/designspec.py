@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
 from moldgen import constants as C
-from moldgen.construction import DEFAULT_STRAIN_LIMITER, STRAIN_LIMITERS, check_fits
+from moldgen.spec.construction import DEFAULT_STRAIN_LIMITER, STRAIN_LIMITERS, check_fits
 from moldgen.errors import SpecError
 
 #: Default chord tolerance (max deviation of a facet from the true surface). It is the knee of
@@ -154,7 +154,7 @@ class DesignSpec:
                        choices=MODEL_NAMES)
     strain_limiter: str = _text(DEFAULT_STRAIN_LIMITER, "sheet laid in the bond film on the "
                                 "strain-limiting layer (none: silicone only, the paper as "
-                                "written; moldgen.construction.SHEETS has their data)",
+                                "written; moldgen.spec.construction.SHEETS has their data)",
                                 "--strain-limiter", "model", choices=STRAIN_LIMITERS)
     sheet_stiffness: float = _num(0.0, Range(0.0, 1e6, unit="N/mm"),
                                   "in-plane stiffness E*t of the sheet, N/mm (0 = the "
@@ -327,7 +327,7 @@ def spec_from_mapping(data: Mapping[str, Any], base: DesignSpec | None = None) -
 
 def load_toml(path: str) -> dict[str, Any]:
     """Read a design TOML file ([design] table or top-level keys)."""
-    from moldgen.tomlfile import LongValue, read_toml
+    from moldgen.spec.tomlfile import LongValue, read_toml
 
     try:
         data = read_toml(path, "--config")
@@ -359,7 +359,7 @@ def template_path(name: str) -> Any:
     except ModuleNotFoundError:  # a source checkout on sys.path, not installed
         from pathlib import Path
 
-        root = Path(__file__).resolve().parents[1] / "templates"
+        root = Path(__file__).resolve().parents[2] / "templates"
     path = root / f"{name}.toml"
     if not path.is_file():
         raise SpecError("--template", name, "one of " + ", ".join(TEMPLATES),

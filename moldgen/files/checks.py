@@ -4,7 +4,7 @@ The mesh-level checks are plain numpy functions over ``(vertices, faces)`` array
 check FILE`` can run them on any STL/3MF. :func:`check_mesh` runs them all and raises
 :class:`~moldgen.errors.GeometryError` naming the part and the failed check; the STL round trip
 (:func:`check_stl_roundtrip`) re-reads the written binary STL the way a slicer does (float32
-coordinates, corners with identical coordinates merged: :func:`moldgen.stl.weld`) and checks it
+coordinates, corners with identical coordinates merged: :func:`moldgen.files.stl.weld`) and checks it
 again -- float32 rounding can merge distinct, near-coincident vertices into zero-area triangles
 that break watertightness.
 
@@ -135,7 +135,7 @@ def file_defects(vertices: np.ndarray, faces: np.ndarray,
 
     Watertightness (every edge in exactly two triangles) and zero-area triangles -- the checks
     the build runs on every part, for ``moldgen check FILE`` on files from anywhere. The mesh
-    should have identical vertices merged (as every STL reader does: :func:`moldgen.stl.weld`).
+    should have identical vertices merged (as every STL reader does: :func:`moldgen.files.stl.weld`).
     """
     f = np.asarray(faces, dtype=np.int64)
     if len(f) == 0:
@@ -238,10 +238,10 @@ def check_stl_roundtrip(source: Any, part: str, **kwargs: Any) -> MeshStats:
 
     ``source``: the bytes, a binary file object, or a path. The bytes must be a complete binary
     STL (84 + 50 m bytes for the m triangles the header declares); the corners are merged where
-    their float32 coordinates are equal (:func:`moldgen.stl.weld`). ``kwargs`` go to
+    their float32 coordinates are equal (:func:`moldgen.files.stl.weld`). ``kwargs`` go to
     :func:`check_mesh` (``expected_genus``, ``expected_bodies``, ...).
     """
-    from moldgen import stl
+    from moldgen.files import stl
 
     data = _read_source(source)
     try:

@@ -1,11 +1,11 @@
 """Print preparation inside a build: slicer estimates per part (``--slice``) and one plate of all
 parts (``--plate``), both from the meshes the build holds in memory.
 
-* :func:`slice_parts` slices every part with CuraEngine (moldgen.slicer, parts in parallel) and
+* :func:`slice_parts` slices every part with CuraEngine (moldgen.files.slicer, parts in parallel) and
   returns the parts with their print time, filament length and mass, and the totals (a part
   printed n times -- assistors, fins -- counts n times in the total);
 * :func:`plate` arranges every printed copy of every part on one 223 x 223 mm bed
-  (moldgen.plate) as one 3MF (one object per copy) and one STL, as bytes.
+  (moldgen.fabrication.plate) as one 3MF (one object per copy) and one STL, as bytes.
 
 Nothing here writes the design's files (moldgen.build writes them, once). CuraEngine's input
 STLs and G-code are scratch files in a temporary directory, never in the output.
@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 from moldgen import constants as C
 from moldgen.errors import MoldgenError, SlicerError
-from moldgen.parts import checked_3mf, object_names
+from moldgen.files.parts import checked_3mf, object_names
 
 _SUMMARY_KEYS = ("print_time_s", "print_time_h", "filament_m", "filament_g", "layers")
 
@@ -36,7 +36,8 @@ def slice_parts(parts: tuple, manifest: Mapping[str, str], *,
     was sliced with the same settings keeps its estimates without re-slicing. Raises
     SlicerError naming each part that did not slice or left the build volume.
     """
-    from moldgen import export, slicer
+    from moldgen.files import export
+    from moldgen.files import slicer
 
     s = slicer.find_slicer()
     settings = dict(settings or {})
@@ -66,7 +67,7 @@ def slice_parts(parts: tuple, manifest: Mapping[str, str], *,
 
 
 def _slice_summary(parts: tuple, definition: str, settings: Mapping[str, object]) -> dict:
-    from moldgen import slicer
+    from moldgen.files import slicer
 
     total_t = total_mm3 = 0.0
     per_part = {}
@@ -103,12 +104,13 @@ def plate_names(name: str) -> dict[str, str]:
 def plate(name: str, parts: tuple, *, formats: tuple[str, ...] = ("3mf", "stl")
           ) -> tuple[dict[str, bytes], dict]:
     """Every copy of every part arranged on one bed: ``({file name: bytes}, the report's
-    "plate" section)``. Raises :class:`moldgen.plate.PlateError` (naming the parts and the
+    "plate" section)``. Raises :class:`moldgen.fabrication.plate.PlateError` (naming the parts and the
     overflow) when they do not fit."""
     import numpy as np
 
-    from moldgen import checks, export
-    from moldgen import plate as P
+    from moldgen.files import checks
+    from moldgen.files import export
+    from moldgen.fabrication import plate as P
 
     bounds: dict[str, Any] = {}
     source: dict[str, Any] = {}

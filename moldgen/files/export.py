@@ -1,6 +1,6 @@
 """The one module that writes files: binary STL, 3MF, SVG and the JSON report, atomically.
 
-The bytes come from :mod:`moldgen.stl` (binary STL, numpy) and :mod:`moldgen.threemf` (core-spec
+The bytes come from :mod:`moldgen.files.stl` (binary STL, numpy) and :mod:`moldgen.files.threemf` (core-spec
 3MF, standard library); neither needs trimesh, so a build never imports it.
 
 A build stages every file as a temporary file in the output directory, and only when all of
@@ -32,7 +32,7 @@ from moldgen.errors import MoldgenError
 
 def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
     """Binary STL (little-endian float32) of an indexed mesh; normals from the winding."""
-    from moldgen import stl
+    from moldgen.files import stl
 
     return stl.to_bytes(vertices, faces)
 
@@ -40,15 +40,15 @@ def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
 def threemf_bytes(objects: Iterable[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]],
                   title: str = "", metadata=None) -> bytes:
     """One 3MF (unit: millimetre) with a named object per (name, vertices, faces, xy offset),
-    each placed by one build item (core specification only: :mod:`moldgen.threemf`)."""
-    from moldgen import threemf
+    each placed by one build item (core specification only: :mod:`moldgen.files.threemf`)."""
+    from moldgen.files import threemf
 
     return threemf.to_bytes(objects, title=title, metadata=metadata)
 
 
 def read_3mf_names(data: bytes) -> dict[str, int]:
     """Object names -> triangle counts of a 3MF (to verify what was written)."""
-    from moldgen import threemf
+    from moldgen.files import threemf
 
     return threemf.object_triangles(data)
 

@@ -230,7 +230,7 @@ def spec_from_report(path: str | Path):
     """The design of a build's report.json (its ``spec``)."""
     import json
 
-    from moldgen.spec import FIELD_NAMES, spec_from_mapping
+    from moldgen.spec.designspec import FIELD_NAMES, spec_from_mapping
 
     try:
         rep = json.loads(Path(path).read_text())
@@ -308,7 +308,7 @@ def calibrate_actuator(spec, data: ActuatorData, *, material=None,
     sheet, its stiffness) to ``data``. See the module docstring."""
     from scipy import stats
 
-    from moldgen.construction import construction
+    from moldgen.spec.construction import construction
     from moldgen.simulate.material import DEFAULT_MATERIAL, Material, material as get_material
 
     t0 = time.perf_counter()

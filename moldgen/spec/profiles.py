@@ -311,7 +311,35 @@ def profile_for_spec(spec, *, sim=None, step=None) -> Profile:
     name = resolved_profile_name(spec)
     if spec.profile == "auto" and sim is None:
         name = "calibrated"
-    if name == "simulated":  # the section FE (heavy: imported only here)
-        from moldgen.simulate.profile import simulated_profile
-        return simulated_profile(spec, sim=sim, step=step)
+    if name == "simulated":
+        if sim is None:  # the spec layer runs no FE: the caller gives the run
+            raise ProfileError("--profile = simulated needs the section FE's run: "
+                               "moldgen.prediction.plate_profile runs it (the plate models "
+                               "run no FE of their own)")
+        return from_simulation(spec, sim, step=step)
     return profile_for(name, theta=spec.theta, strain=spec.strain, rin=spec.rin)
+
+
+def from_simulation(spec, sim, *, step=None, volume_ml: float | None = None) -> Profile:
+    """The ``simulated`` profile read from a section simulation ``sim`` (a
+    :class:`moldgen.simulate.run.Simulation`): its ``step`` (default its last) top-surface
+    radial strain, held flat to the layer's edges; ``volume_ml`` (default 4 mL) is the input
+    volume it was asked for, and a run that stopped short of it says so in a warning."""
+    from moldgen import constants as C
+
+    volume_ml = C.SIM_PROFILE_VOLUME_ML if volume_ml is None else volume_ml
+    st = sim.steps[-1] if step is None else step
+    r = np.asarray(st.strain_top[0])
+    e = np.asarray(st.strain_top[1])
+    xs = np.concatenate(([spec.rin], r, [1.0]))
+    es = np.concatenate(([e[0]], e, [e[-1]]))
+    tab = from_table(xs, es, name="simulated")
+    warn = ()
+    if abs(st.input_volume_ml - volume_ml) > 1e-6:
+        warn = (f"simulation stopped at {st.input_volume_ml:.3g} mL before {volume_ml:g} mL "
+                f"({sim.stopped}); the profile is the last converged one",)
+    desc = (f"simulated top-surface strain at V_in = {st.input_volume_ml:.3g} mL "
+            f"(P = {st.pressure_kpa:.3g} kPa; {sim.material.name}, mesh "
+            f"{sim.mesh['size_mm']:g} mm, channel on the {sim.section.channel_face} face)")
+    return Profile("simulated", tab.x, tab.e0, tab.e1, desc, warnings=warn,
+                   peak_r_over_R=float(r[int(np.argmax(e))]))

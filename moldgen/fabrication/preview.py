@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 
-#: Centre-line samples per spiral turn in the SVG top view (moldgen.preview): a 3.75 deg chord on
+#: Centre-line samples per spiral turn in the SVG top view (moldgen.fabrication.preview): a 3.75 deg chord on
 #: a 38 mm radius deviates 0.02 mm from the arc, far below one pixel (~0.5 mm) of a thumbnail.
 PREVIEW_SAMPLES_PER_TURN = 96
 
@@ -330,7 +330,7 @@ def write_previews(spec, out_dir: str | os.PathLike, prediction: Any = None
     "profile": path}``. ``moldgen build --preview`` makes them inside the build instead."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    from moldgen import export
+    from moldgen.files import export
 
     with export.Staging(out) as st:  # both pictures, atomically
         for name, data in preview_files(spec, prediction=prediction).items():

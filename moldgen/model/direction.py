@@ -15,7 +15,7 @@ from __future__ import annotations
 from moldgen import constants as C
 from moldgen.geometry.volumes import bottom_pour_mm
 
-#: Doming-direction rule (moldgen.simulate.direction) on rho = in-plane stiffness of the channel's
+#: Doming-direction rule (moldgen.model.direction) on rho = in-plane stiffness of the channel's
 #: floor over its roof, E_f (h_f - BOND_FILM_MM) + E_s BOND_FILM_MM over E_s (h_s - h_c) (the
 #: moulds as built: the channel opens on the bonded face, the bottom layer poured to h_f less the
 #: film). The section FE with that floor (1.5 mm mesh, 1 kPa, swimmer section, bisection on one
@@ -29,8 +29,8 @@ DOMING_SKIN_RATIO_MARGINAL = 2.0
 
 def skin_ratio(spec) -> float:
     """E x thickness of the channel floor over that of its roof (moulds as built: the
-    strain-limiting layer, its sheet and the bond film; moldgen.construction)."""
-    from moldgen.construction import floor_stiffness_kpa_mm
+    strain-limiting layer, its sheet and the bond film; moldgen.spec.construction)."""
+    from moldgen.spec.construction import floor_stiffness_kpa_mm
 
     return floor_stiffness_kpa_mm(spec) / (spec.E_s * (spec.h_s - spec.h_c))
 

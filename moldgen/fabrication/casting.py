@@ -2,7 +2,7 @@
 
 Pure: :func:`casting_sheet` takes the spec and the silicone volumes of the cast layers (mm^3; the
 build measures them on its moulds) and returns the Markdown text and a JSON-ready dict. Nothing is
-written here (moldgen.export writes files). :func:`analytic_volumes_mm3` is the one formula of the
+written here (moldgen.files.export writes files). :func:`analytic_volumes_mm3` is the one formula of the
 cast volumes from the spec and the channel volume; the build's ``silicone`` section and its check
 of the measured cavities use it.
 
@@ -166,7 +166,7 @@ def casting_sheet(spec: Any, volumes: Mapping[str, float], *,
     }
     if sheet:
         data["film_timeline"] = film_timeline(next(L for L in layers if L["layer"] == "bond"))
-    if bench is not None:  # the bench procedure's numbers (moldgen.procedure)
+    if bench is not None:  # the bench procedure's numbers (moldgen.fabrication.procedure)
         data["bench"] = bench.to_dict()
     return _markdown(data), data
 
@@ -342,7 +342,7 @@ def sheet_name(design: str) -> str:
 def casting_files(spec: Any, volumes: Mapping[str, float], bench: Any = None,
                   prediction: str | None = None) -> tuple[dict[str, bytes], dict]:
     """``({file name: Markdown bytes}, the report's "casting" dict)`` of a design; ``bench``: a
-    :class:`moldgen.procedure.Bench` (the built moulds' levels, nest and port) for the steps."""
+    :class:`moldgen.fabrication.procedure.Bench` (the built moulds' levels, nest and port) for the steps."""
     md, data = casting_sheet(spec, volumes, name=spec.name, bench=bench, prediction=prediction)
     data["file"] = sheet_name(data["design"])
     return {data["file"]: md.encode()}, data

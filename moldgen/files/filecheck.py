@@ -5,7 +5,7 @@ degenerate triangles, consistent winding and outward orientation, bodies per obj
 fits the Ultimaker 2+ build volume; warnings (which never fail) for walls thinner than three
 extrusion lines (3 x 0.4 mm), from a sampled thickness estimate.
 
-The array-level checks (watertight, degenerate triangles, bodies) are moldgen.checks', the same the
+The array-level checks (watertight, degenerate triangles, bodies) are moldgen.files.checks', the same the
 build runs on every part; this module adds reading files, winding/orientation, the build-volume fit
 of a whole file and the thickness estimate. trimesh and numpy are imported inside the functions.
 """
@@ -20,7 +20,7 @@ from typing import Any
 
 from moldgen import constants as C
 from moldgen.errors import MoldgenError
-from moldgen.gcode import GCODE_VOLUME_EPS_MM
+from moldgen.files.gcode import GCODE_VOLUME_EPS_MM
 
 #: Surface samples of the thin-wall estimate: ~0.5 mm spacing on a mould-sized part
 #: (~50,000 mm^2), a couple of seconds; larger parts are sampled more coarsely.
@@ -72,7 +72,7 @@ class FileReport:
 def load_objects(path: str | os.PathLike) -> list[tuple[str, Any]]:
     """(name, trimesh.Trimesh in file/world coordinates) per object; MoldgenError if unreadable.
 
-    The bytes are looked at first (:func:`moldgen.fileformat.format_problem`), so a file that
+    The bytes are looked at first (:func:`moldgen.files.fileformat.format_problem`), so a file that
     is not an STL/3MF is named as such in one line instead of reaching the mesh reader.
     """
     p = Path(path)
@@ -88,7 +88,7 @@ def load_objects(path: str | os.PathLike) -> list[tuple[str, Any]]:
         raise MoldgenError(f"check: cannot read {p}: {exc.strerror or exc}") from None
     if not data:
         raise MoldgenError(f"check: {p} is empty (0 bytes)")
-    from moldgen import fileformat
+    from moldgen.files import fileformat
 
     problem = fileformat.format_problem(data, kind)
     if problem:
@@ -123,8 +123,8 @@ def load_objects(path: str | os.PathLike) -> list[tuple[str, Any]]:
 
 def winding_defects(mesh: Any) -> list[str]:
     """Inconsistent winding (an edge traversed twice the same way) and inside-out orientation,
-    from moldgen.checks' edge report and signed volume."""
-    from moldgen import checks
+    from moldgen.files.checks' edge report and signed volume."""
+    from moldgen.files import checks
 
     if len(mesh.faces) == 0:
         return []
@@ -202,8 +202,8 @@ def thin_wall_warning(mesh: Any, limit: float = C.MIN_MOULD_WALL_MM) -> tuple[st
 # --- the file check -------------------------------------------------------------------------
 
 def _array_checks(name: str, mesh: Any) -> tuple[list[str], int]:
-    """Watertight, degenerate triangles and body count, by moldgen.checks' array-level checks."""
-    from moldgen import checks
+    """Watertight, degenerate triangles and body count, by moldgen.files.checks' array-level checks."""
+    from moldgen.files import checks
 
     return checks.file_defects(mesh.vertices, mesh.faces), checks.body_count(mesh.faces)
 

@@ -57,7 +57,7 @@ def read_toml(path: str | os.PathLike, param: str) -> dict[str, Any]:
 
 
 class LongValue(SpecError):
-    """A TOML key whose integer has too many digits to read; :func:`moldgen.spec.load_toml`
+    """A TOML key whose integer has too many digits to read; :func:`moldgen.spec.designspec.load_toml`
     re-raises it naming the spec field's option and its range."""
 
     def __init__(self, key: str, value: str, where: str):

@@ -1,7 +1,7 @@
 """Refine a design found with the composite model under a more complete tier (large, fe).
 
 ``moldgen design --model large`` searches with the vectorised composite closed form
-(:func:`moldgen.inverse.find_design`, milliseconds for the whole grid) and then corrects theta so
+(:func:`moldgen.design.inverse.find_design`, milliseconds for the whole grid) and then corrects theta so
 that the requested tier meets the target: secant iterations started from the composite
 sensitivity d(quantity)/d(theta), each a single evaluation of the tier, theta kept in the
 calibrated range and rounded as in the search.
@@ -12,8 +12,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from moldgen.inverse import QUANTITIES, THETA_DECIMALS, THETA_ROUND_DEG, DesignResult
-from moldgen.profiles import CALIBRATED_THETA_RANGE_DEG
+from moldgen.design.inverse import QUANTITIES, THETA_DECIMALS, THETA_ROUND_DEG, DesignResult
+from moldgen.spec.profiles import CALIBRATED_THETA_RANGE_DEG
 
 #: Secant steps of the refinement; each costs one evaluation of the tier (large: ~0.1-0.3 s).
 REFINE_MAX_ITER = 8
@@ -22,7 +22,7 @@ REFINE_RTOL = 1e-4
 
 
 def refine(result: DesignResult, tier: str) -> DesignResult:
-    from moldgen.model import predict
+    from moldgen.prediction import plate_prediction as predict
 
     name, _ = QUANTITIES[result.kind]
     lo, hi = CALIBRATED_THETA_RANGE_DEG

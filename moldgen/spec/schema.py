@@ -1,6 +1,6 @@
 """The design spec's fields as data: name, flag, type, unit, range, choices, default and help.
 
-Generated from :class:`~moldgen.spec.DesignSpec` field metadata, the same source as every CLI
+Generated from :class:`~moldgen.spec.designspec.DesignSpec` field metadata, the same source as every CLI
 design option (``moldgen.cli.options``): a field added to the spec appears here, in the
 command-line help and in ``moldgen serve``'s page (``GET /api/schema``) with nothing else to
 edit. Imports nothing heavy.
@@ -12,7 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from moldgen.spec import DesignSpec, Range
+from moldgen.spec.designspec import DesignSpec, Range
 
 __all__ = ["FieldSchema", "field_help", "spec_schema"]
 

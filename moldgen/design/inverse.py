@@ -27,8 +27,8 @@ from typing import Sequence
 import numpy as np
 
 from moldgen.errors import MoldgenError, SpecError
-from moldgen.profiles import CALIBRATED_THETA_RANGE_DEG
-from moldgen.spec import DesignSpec
+from moldgen.spec.profiles import CALIBRATED_THETA_RANGE_DEG
+from moldgen.spec.designspec import DesignSpec
 
 QUANTITIES = {"angle": ("phi_deg", "deg"), "volume": ("cavity_volume_ml", "mL")}
 FREE_NAMES = ("theta", "hf", "rin")
@@ -264,10 +264,10 @@ def _refine(base: DesignSpec, kind: str, target: float, th_axis: np.ndarray,
 def _result(base: DesignSpec, kind: str, target: float, free: tuple[str, ...],
             chosen: Candidate, alternatives: list[Candidate]) -> DesignResult:
     """The chosen design, evaluated by the full model under both variants."""
-    from moldgen.model import predict
+    from moldgen.prediction import plate_prediction
 
     spec = _spec_of(base, chosen)
-    pred = predict(spec)
+    pred = plate_prediction(spec)
     name, _ = QUANTITIES[kind]
     other = "thin" if base.model == "composite" else "composite"
     return DesignResult(spec=spec, kind=kind, target=target,

@@ -2,7 +2,7 @@
 the extrusion moves that leave the build volume.
 
 Independent of the slicer's own log (CuraEngine exits 0 and reports layers even when nothing is
-extruded, or when parts reach outside the bed); :func:`moldgen.slicer.slice_stl` checks its
+extruded, or when parts reach outside the bed); :func:`moldgen.files.slicer.slice_stl` checks its
 G-code with :func:`scan_gcode`. Only the standard library is imported here.
 """
 

@@ -6,7 +6,7 @@ defaults), so its exit code proves nothing. :func:`slice_stl` therefore
 
 * refuses to run without the definitions (and treats any ``[ERROR]`` line on stderr as failure),
 * reads ``Layer count``, ``Print time (s)`` and ``Filament (mm^3)`` from stderr, and
-* scans the G-code itself (:mod:`moldgen.gcode`): layers with extrusion > 0, and every
+* scans the G-code itself (:mod:`moldgen.files.gcode`): layers with extrusion > 0, and every
   extrusion move inside the 223 x 223 x 205 mm build volume.
 
 Where things are found (first hit wins):
@@ -37,7 +37,7 @@ from typing import Iterable, Mapping, Sequence
 
 from moldgen import constants as C
 from moldgen.errors import SlicerError
-from moldgen.gcode import GcodeStats, scan_gcode  # also importable from here, as before
+from moldgen.files.gcode import GcodeStats, scan_gcode  # also importable from here, as before
 
 #: Default installation of CuraEngine's printer definitions (.ci/setup.d/cura.sh writes it);
 #: ``$MOLDGEN_CURA_DEFINITIONS`` (the folder of the *.def.json files) overrides it.

@@ -57,7 +57,7 @@ class Bench:
     sheet: dict | None = None
     film_g: float = 0.0              #: bond film poured over the sheet, g
     gauge_step_mm: float = 0.0       #: depth of each step of the fill gauge
-    film_total_min: float = 0.0      #: the bond batch's timeline (moldgen.casting.film_timeline)
+    film_total_min: float = 0.0      #: the bond batch's timeline (moldgen.fabrication.casting.film_timeline)
     #: the test coupon (moldgen.geometry.coupon), None if not built
     coupon: dict | None = None
 
@@ -243,7 +243,7 @@ class Bench:
 
     @staticmethod
     def _film_degas_min() -> float:
-        from moldgen.casting import FILM_DEGAS_MIN
+        from moldgen.fabrication.casting import FILM_DEGAS_MIN
 
         return FILM_DEGAS_MIN
 
@@ -373,8 +373,8 @@ def bench_for(spec, lay, prediction, parts, material=None, stepped_phi: float | 
     plan = volumes.sheet_plan(spec)
     sheet, film_g, gauge, film_min = None, 0.0, 0.0, 0.0
     if plan is not None:
-        from moldgen import outline
-        from moldgen.casting import film_timeline
+        from moldgen.fabrication import outline
+        from moldgen.fabrication.casting import film_timeline
         from moldgen.geometry.nest import fill_gauge_step
 
         sheet = {**plan.to_dict(), "files": outline.file_names(spec.name)}
@@ -404,11 +404,11 @@ def bench_for(spec, lay, prediction, parts, material=None, stepped_phi: float | 
 
 
 def _coupon_bench(spec, part, rho: float) -> dict[str, Any]:
-    """The coupon's numbers for the bench procedure: its grams, dimensions (moldgen.coupon_dims)
+    """The coupon's numbers for the bench procedure: its grams, dimensions (moldgen.spec.coupon)
     and the loads to hang: up to the force at which an incompressible neo-Hookean coupon of
     the spec's E_s (mu = E_s / 3) reaches 100 % strain, F = mu A0 (lambda - lambda^-2) at
     lambda = 2, in about eight steps (both rounded to 5 g)."""
-    from moldgen import coupon_dims as D
+    from moldgen.spec import coupon as D
 
     mu_kpa = spec.E_s / 3.0
     area_mm2 = D.WIDTH_MM * D.THICKNESS_MM

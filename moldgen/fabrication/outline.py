@@ -1,6 +1,6 @@
 """The reinforcing sheet's cutting outline at 1:1, as SVG and as DXF (pure: returns bytes).
 
-The sheet (:mod:`moldgen.construction`) is cut to the size the bottom mould's nest locates
+The sheet (:mod:`moldgen.spec.construction`) is cut to the size the bottom mould's nest locates
 (:func:`moldgen.geometry.nest.sheet_plan`): a disk, or for an annulus (gripper) design a ring
 with its cut-out. Both files draw the cut lines as true circles (no polygon), centred on the
 origin, in millimetres (a petal sheet adds its gores: closed polygons on the cut layer), with
@@ -14,7 +14,7 @@ printer set to "fit to page" shrinks it). A centre cross helps cut a ring concen
   ``$MEASUREMENT = 1`` (metric) in its header; CIRCLE entities on layer CUT, the scale bar
   (LINE) and the texts (TEXT) on layer CHECK, for laser and vinyl cutters.
 
-Nothing is written here: the build adds the bytes to its files (moldgen.export stages them).
+Nothing is written here: the build adds the bytes to its files (moldgen.files.export stages them).
 """
 
 from __future__ import annotations
