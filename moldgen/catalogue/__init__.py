@@ -29,6 +29,10 @@ Modules, one role each: :mod:`~moldgen.catalogue.grid` (grid parsing, the TOML c
 check), :mod:`~moldgen.catalogue.rows` (a design's index row), :mod:`~moldgen.catalogue.pool`
 (the worker function and where it runs), :mod:`~moldgen.catalogue.index` (index.json, .csv,
 .html) and :mod:`~moldgen.catalogue.run` (one run, start to end).
+
+Layer: above the build pipeline (it builds every design with :mod:`moldgen.build`) and
+everything under it; independent of :mod:`moldgen.serve`; imported only by the CLI
+(pyproject.toml, ``[tool.importlinter]``).
 """
 
 from moldgen.catalogue.grid import (CatalogueConfig, Design, design_id, expand, field_name,

@@ -4,6 +4,9 @@ Subcommands live in their own modules and are imported only when invoked (``--he
 from the table below without importing numpy, manifold3d or trimesh). Every
 :class:`~moldgen.errors.MoldgenError` is translated here, once, into a one-line message and a
 non-zero exit, with no traceback.
+
+Layer: the top. It may import everything; nothing in moldgen imports it (pyproject.toml,
+``[tool.importlinter]``).
 """
 
 from __future__ import annotations

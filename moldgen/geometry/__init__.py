@@ -6,10 +6,12 @@ Modules, in dependency order:
   (math/numpy only).
 * :mod:`~moldgen.geometry.port` -- the sealed round tube port, its riser and tab: placement,
   validation and volume (numpy only).
-* :mod:`~moldgen.geometry.layout` -- the spiral channel: centreline, validation, the rib's
-  cross-sections and the analytic channel volume (numpy only); :mod:`~moldgen.geometry.sweep`
-  -- the rib's swept mesh; :mod:`~moldgen.geometry.volumes` -- the cast layers' analytic
-  silicone volumes (numpy only).
+* :mod:`~moldgen.geometry.layout` -- the spiral channel: centreline and validation;
+  :mod:`~moldgen.geometry.channel_volume` -- the rib's cross-sections and the analytic channel
+  volume; :mod:`~moldgen.geometry.sweep` -- the rib's swept mesh;
+  :mod:`~moldgen.geometry.volumes` -- the cast layers' analytic silicone volumes (numpy only).
+* :mod:`~moldgen.geometry.mould_common` -- what both moulds share: the part record, the layer's
+  plan outline, its drafted cavity, the pry notches.
 * :mod:`~moldgen.geometry.kernel` -- thin manifold3d helpers (explicit polygons, mesh import,
   status checked after every step).
 * :mod:`~moldgen.geometry.moulds` (top mould), :mod:`~moldgen.geometry.nest` (bottom mould
@@ -22,4 +24,7 @@ This ``__init__`` imports nothing, so ``layout`` can be used without the CAD ker
 Coordinates: millimetres, z up, every part standing on z = 0 (the print bed) and centred on
 the z axis. The top mould's cavity floor is at z = mould_floor, its fill level at
 mould_floor + h_s, its brim HEADROOM_MM higher.
+
+Layer: over :mod:`moldgen.files` (the mesh checks) and :mod:`moldgen.spec`; it imports no plate
+model, no FE and no prediction (pyproject.toml, ``[tool.importlinter]``).
 """

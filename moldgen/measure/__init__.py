@@ -16,6 +16,9 @@ Modules, one role each (cv2 is imported by these only, never by ``moldgen --help
 * :mod:`~moldgen.measure.compare` -- the design's predicted profile, RMS, overlay, two views;
 * :mod:`~moldgen.measure.api`     -- photos + conditions -> results, the calibrate CSV;
 * :mod:`~moldgen.measure.kit`     -- the photo kit: sheet (SVG/PDF), stand (STL), instructions.
+
+Layer: beside design and calibrate (independent of both), above the build's fabrication,
+the FE, the geometry and the spec (pyproject.toml, ``[tool.importlinter]``).
 """
 
 from __future__ import annotations

@@ -17,6 +17,10 @@ Routes, all on the same plate problem:
 
 This package imports numpy only (scipy is imported by the two numerical routes), never the CAD
 kernel.
+
+Layer: beside :mod:`moldgen.simulate` and independent of it -- the plate models run no FE (a
+simulated misfit profile is handed in by :mod:`moldgen.prediction`); over the geometry and the
+spec, without the CAD kernel (pyproject.toml, ``[tool.importlinter]``).
 """
 
 from moldgen.model.api import VALIDITY, Prediction, predict, predict_profile

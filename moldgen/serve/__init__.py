@@ -2,6 +2,9 @@
 
 Optional extra ``[serve]`` (Starlette on uvicorn). Nothing here imports them until
 :func:`create_app` or :func:`run` is called, so ``moldgen --help`` stays light.
+
+Layer: beside the catalogue (independent of it), above the build pipeline; it does not import
+the CLI (pyproject.toml, ``[tool.importlinter]``).
 """
 
 from __future__ import annotations
