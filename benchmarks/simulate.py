@@ -111,7 +111,8 @@ def kernels(spec, rounds: int = 7) -> list[list[str]]:
     (qdldl's numeric LDL^T refactorisation against SuperLU's LU with the reused ordering)."""
     import numpy as np
 
-    from moldgen.simulate import fe
+    from moldgen.simulate import forms
+    from moldgen.simulate.newton import newton
     from moldgen.simulate.run import build_model, simulate
     from moldgen.simulate.section import mesh_section, section_from_spec
 
@@ -119,12 +120,12 @@ def kernels(spec, rounds: int = 7) -> list[list[str]]:
     msh = mesh_section(sec, 1.0)
     model = build_model(sec, msh, simulate(spec, volumes=[4.0]).material)
     x = np.zeros(model.nu + model.np_)
-    x, P, _ = fe.newton(model, x, 2.0, rtol=1e-8, max_iter=25)
+    x, P, _ = newton(model, x, 2.0, rtol=1e-8, max_iter=25)
     u = x[: model.nu]
     pq = np.einsum("ieq,ie->eq", model._N, x[model.nu:][model._ep])
     F5, F = model._F5(u), model._F(u)
     mat = model.material
-    idx = tuple(np.array(v) for v in zip(*fe._COMP))
+    idx = tuple(np.array(v) for v in zip(*forms._COMP))
 
     def general():
         Pg, Ag, _, _ = mat.stress_tangent(F, model.c, pq)

@@ -33,7 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from moldgen.simulate.fe import _tension_field  # noqa: E402
+from moldgen.simulate.membrane import _tension_field  # noqa: E402
 from moldgen.simulate.material import load_material  # noqa: E402
 
 HOLE_MM = 0.5

@@ -36,7 +36,8 @@ import math
 import numpy as np
 import pytest
 
-from moldgen.simulate.fe import Model, newton
+from moldgen.simulate.fe import Model
+from moldgen.simulate.newton import newton
 from moldgen.simulate.material import load_material
 from moldgen.simulate.stability import Harmonic
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from moldgen.simulate.fe import newton
+from moldgen.simulate.newton import newton
 from moldgen.simulate.material import load_material
 from moldgen.simulate.run import build_model
 from moldgen.simulate.section import mesh_section, section_from_spec

@@ -8,7 +8,7 @@
 * Mesh convergence: phi changes < 1 % on halving the element size (a small disk in the default
   run; the swimmer under -m slow).
 * Small pressures: the response is linear (phi and volume proportional to P).
-* The embedded sheet (fe.Membrane): residual and tangent against central differences of its
+* The embedded sheet (membrane.Membrane): residual and tangent against central differences of its
   energy; a membrane-reinforced thick tube (plane strain) against the Lame solution of the two
   annuli with the membrane's jump condition; S -> 0 gives the section without a sheet.
 """
@@ -23,7 +23,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from moldgen.simulate.fe import Model, newton
+from moldgen.simulate.fe import Model
+from moldgen.simulate.newton import newton
 from moldgen.simulate.material import Material
 from moldgen.simulate.run import input_volume, simulate
 from moldgen.spec.designspec import DesignSpec
@@ -197,7 +198,7 @@ def test_einsum_assembly_equals_skfem_forms():
     integrands, at a random (admissible) state."""
     from skfem import asm
 
-    from moldgen.simulate import fe
+    from moldgen.simulate import forms as fe
     from moldgen.simulate.material import material
     from moldgen.simulate.run import build_model
     from moldgen.simulate.section import mesh_section, section_from_spec
@@ -331,7 +332,7 @@ def test_vectorised_channel_wall_terms_equal_skfem_forms():
     same integrands (fe._g_ext, fe._dg_ext, fe._volume) at a random state."""
     from skfem import asm
 
-    from moldgen.simulate import fe
+    from moldgen.simulate import forms as fe
     from moldgen.simulate.material import material
     from moldgen.simulate.run import build_model
     from moldgen.simulate.section import mesh_section, section_from_spec

@@ -41,7 +41,9 @@ from moldgen import constants as C
 #: Bumped when the stored format changes (2: Simulation.stability, issue 24).
 CACHE_FORMAT = 2
 #: The modules whose source determines a simulation's result (relative to the package).
-CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/section.py",
+CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/forms.py", "simulate/membrane.py",
+                "simulate/pressure.py", "simulate/linsolve.py", "simulate/newton.py",
+                "simulate/section.py",
                 "simulate/crossing.py", "simulate/material.py", "simulate/stability.py",
                 "simulate/harmonic_terms.py", "simulate/spectrum.py",
                 "simulate/stability_const.py", "simulate/bifurcation.py",

@@ -461,7 +461,7 @@ def _through_fold(prob: _Problem, path: _Path, target: float,
     recorded in path.snaps. If the volume never falls, the arc just carried the path over a
     hard stretch and it lands where it first passes the volume again. Returns True once
     landed; False with path.stopped set (or unset, for the caller's generic reason)."""
-    from moldgen.simulate.fe import newton
+    from moldgen.simulate.newton import newton
 
     if path.prev is None:
         return False
@@ -672,7 +672,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     (with ``then_pressures``): if the state at the last volume is already unstable, the run
     stops there instead of going on under pressure (the as-built verdict's envelope ends at
     the first critical point anyway)."""
-    from moldgen.simulate.fe import newton
+    from moldgen.simulate.newton import newton
 
     if (pressures is None) == (volumes is None):
         raise SpecError("--pressure/--volume", "both" if pressures else "neither",

@@ -18,7 +18,7 @@ def _pivots(K):
     from scipy.sparse import triu
     from scipy.sparse.linalg import splu
 
-    from moldgen.simulate.fe import _qdldl
+    from moldgen.simulate.linsolve import _qdldl
 
     qd = _qdldl()
     if qd is not None:

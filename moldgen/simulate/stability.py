@@ -21,7 +21,7 @@ of K_n, symmetric, assembled from
   plus 2 dp cof(F) : dF - dp^2 / K;
 - the follower pressure on the channel walls: -P d2V, V = -int z (cof F N)_z dA (Nanson; exact
   for the closed channel surface), its second variation in harmonic form;
-- the sheet (:class:`moldgen.simulate.fe.Membrane`) as a 3-D membrane: C = [[a.a, a.b],
+- the sheet (:class:`moldgen.simulate.membrane.Membrane`) as a 3-D membrane: C = [[a.a, a.b],
   [a.b, b.b]] of its tangents a = dx/dS, b = dx/(R dTheta), energy sum_i w(sqrt(c_i) - 1) over
   the principal values of C with the tension-field law w of each direction (the axisymmetric
   model's law, which it reproduces exactly: at a base state C is diagonal); its shear modulus
@@ -53,34 +53,17 @@ Units: mm, kPa, mN. numpy/scipy (skfem through the model).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from moldgen.simulate.harmonic_terms import WallAndSheet
+from moldgen.simulate.membrane import petal_hoop_factor
 from moldgen.simulate.spectrum import (factor_inertia, inertia, lowest_eigenvalue,  # noqa: F401
                                        nearest_eigenvalue)
 from moldgen.simulate.stability_const import COS_COMP, HARMONICS, SIN_COMP  # noqa: F401
 
 __all__ = ["COS_COMP", "HARMONICS", "SIN_COMP", "Harmonic", "factor_inertia", "inertia",
            "lowest_eigenvalue", "nearest_eigenvalue", "petal_hoop_factor"]
-
-
-def petal_hoop_factor(n: int, petals: int) -> float:
-    """The fraction of the full sheet's hoop stiffness a petal sheet keeps for harmonic n:
-    each petal (angular width 2 pi / N, bonded to the silicone) follows the hoop strain
-    cos(n Theta) but its mean over the petal is free (the gore beside it opens or closes), so it
-    is strained by the deviation from that mean: of the mean square, 1 - sinc^2(n pi / N), or,
-    when 2n is a multiple of N (the petal means then depend on the mode's phase against the
-    petals), its least value over the phase, 1 - 2 sinc^2(n pi / N); 0 for n = 0 (the
-    axisymmetric state: the petals' hoop force is zero)."""
-    if petals <= 0:
-        return 1.0
-    if n == 0:
-        return 0.0
-    x = n * math.pi / petals
-    s2 = (math.sin(x) / x) ** 2
-    return 1.0 - s2 * (2.0 if (2 * n) % petals == 0 else 1.0)
 
 
 class Harmonic(WallAndSheet):
@@ -358,7 +341,7 @@ class Harmonic(WallAndSheet):
         pattern (numeric refactorisations after the first)."""
         from scipy.sparse import csc_matrix
 
-        from moldgen.simulate.fe import _qdldl
+        from moldgen.simulate.linsolve import _qdldl
 
         key = min(n, 2)
         qd = _qdldl()

@@ -108,7 +108,7 @@ class Sheet:
     petal sheet (``petals`` > 0) is cut by radial slits, each opened into a gore (a narrow V
     notch, :func:`petal_gore_mm`), from the rim in to ``petal_root_mm``: stiff radially, it
     carries no hoop force there (the gores open or close) -- the section FE's orthotropic
-    membrane (moldgen.simulate.fe.Membrane, moldgen.simulate.stability)."""
+    membrane (moldgen.simulate.membrane.Membrane, moldgen.simulate.stability)."""
 
     material: SheetMaterial
     z0_mm: float        #: its lower face (on the cured strain-limiting layer)
