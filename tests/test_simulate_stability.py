@@ -420,4 +420,4 @@ def test_petal_sheet_in_the_section_and_its_n0_tangent():
     idx = np.concatenate([np.arange(m.nu), H.nu3 + np.arange(m.np_)])
     K = K0[idx][:, idx][m.free][:, m.free]
     assert abs(K - K_axi).max() <= 1e-12 * abs(K_axi).max()
-    assert "cut into 8 petals" in __import__("moldgen.spec.construction").construction.describe(spec)
+    assert "cut into 8 petals" in __import__("moldgen.spec.construction").spec.construction.describe(spec)
