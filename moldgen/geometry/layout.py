@@ -219,14 +219,17 @@ class ChannelLayout(Spiral):
 
 
 # --------------------------------------------------------------------------------------------
-def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayout:
+def layout_from_spec(spec, *, check_inlet_clearance: bool = True,
+                     with_port: bool = True) -> ChannelLayout:
     """Compute and validate the channel of a :class:`~moldgen.spec.DesignSpec`.
 
     Raises :class:`~moldgen.errors.SpecError` naming the parameter to change when the spiral
     has fewer than one turn, overlaps itself or folds, when a channel height, roof, wall or the
     tube port leaves its limits. ``check_inlet_clearance=False`` validates the spiral alone
     (for models of the axisymmetric section): the port, the nest and the pour are not checked,
-    and ``port`` is None when the port would not fit.
+    and ``port`` is None when the port would not fit. ``with_port=False`` (with
+    ``check_inlet_clearance=False``: the axisymmetric section, which has no port) does not lay
+    the port out at all (``port`` None).
     """
     fab = check_inlet_clearance
     w = spec.channel_width
@@ -308,12 +311,13 @@ def layout_from_spec(spec, *, check_inlet_clearance: bool = True) -> ChannelLayo
 
     from moldgen.geometry.port import port_layout
 
-    try:
-        port = port_layout(spec, spiral)
-    except SpecError:
-        if fab:
-            raise
-        port = None
+    port = None
+    if fab or with_port:
+        try:
+            port = port_layout(spec, spiral)
+        except SpecError:
+            if fab:
+                raise
     vol, simple = _spiral_volume(spiral)
     return ChannelLayout(
         **{f.name: getattr(spiral, f.name) for f in fields(Spiral)},

@@ -30,10 +30,12 @@ from moldgen.simulate.stability import HARMONICS, Harmonic
 #: a bracket of the critical point narrower than this (relative, in the segment's load) is
 #: interpolated without further Newton solves
 SCAN_LOAD_RTOL = 0.02
-#: at most this many Newton solves to narrow the first critical harmonic's bracket, and the
-#: others' (after the states the first one's solves added)
-SCAN_REFINE = 3
-SCAN_REFINE_OTHERS = 1
+#: at most this many Newton solves to narrow the first critical harmonic's bracket (the others
+#: are located from the run's states alone)
+SCAN_REFINE = 1
+#: solve the equilibrium at the first critical harmonic's estimated critical load and report
+#: its quantities (else they are interpolated linearly between the bracket's states)
+SCAN_SOLVE_CRITICAL = True
 
 
 @dataclass(frozen=True)
@@ -107,77 +109,119 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None 
                     else:
                         lo[n] = k
     brackets = {n: (states[lo[n]], states[hi[n]]) for n in hi}
+    # the tested stable state before each bracket (a third point for the quadratic)
+    before = {n: next((states[k] for k in range(lo[n] - 1, 0, -1)
+                       if (id(states[k]), n) in cache and not unstable(k, n)), None)
+              for n in hi}
     out = {n: None for n in harmonics}
     for n, (a, b) in brackets.items():
-        out[n] = _interp(a, b, _zero(test(a, n)[1], test(b, n)[1]))
+        out[n] = _interp(a, b, _estimate(before[n], a, b, n, test))
     first = None
     if brackets:
         # the first along the path (by input volume, which grows along every run; the
-        # pressure may fall past a limit point) narrowed to SCAN_LOAD_RTOL by Newton solves;
-        # the others from the states those solves add (tested) and one Newton solve
+        # pressure may fall past a limit point): one Newton solve at the estimate narrows
+        # its bracket, the zero of the quadratic through the three states around it is the
+        # critical load, and the equilibrium there is solved (its quantities reported); the
+        # others from the states of the run alone (no solves)
         n0 = min(brackets, key=lambda n: out[n]["input_volume_ml"])
-        added: list[PathState] = []
-        out[n0] = _locate(prob, H, *brackets[n0], n0, test, SCAN_REFINE, added)
-        for n, (a, b) in brackets.items():
-            if n == n0:
-                continue
-            inside = sorted((st for st in added
-                             if a.input_volume_ml < st.input_volume_ml < b.input_volume_ml),
-                            key=lambda st: st.input_volume_ml)
-            for st in inside:
-                if test(st, n)[0] > 0:
-                    b = st
-                    break
-                a = st
-            out[n] = _locate(prob, H, a, b, n, test, SCAN_REFINE_OTHERS, added)
+        out[n0] = _locate(prob, H, *brackets[n0], n0, test, SCAN_REFINE, before[n0])
         n0 = min(brackets, key=lambda n: out[n]["input_volume_ml"])
         first = dict(out[n0], n=n0)
     return {"harmonics": {str(n): v for n, v in out.items()}, "first": first,
             "states": len(states), "tested": len(cache),
             "method": "inertia of the harmonic tangent K_n (LDL^T) at the run's converged "
-                      "states, bisection, then the zero of K_n's eigenvalue nearest zero "
-                      "(inverse iteration) interpolated between the two states around it, "
-                      "narrowed by Newton solves"}
+                      "states, bisection, then the zero of the quadratic through K_n's "
+                      "eigenvalue nearest zero (inverse iteration) at the states around it; "
+                      "for the first critical harmonic narrowed by a Newton solve and the "
+                      "equilibrium at the critical load solved"}
+
+
+def _load(st: PathState, by_p: bool) -> float:
+    return st.pressure_kpa if by_p else st.input_volume_ml
+
+
+def _estimate(c: PathState | None, a: PathState, b: PathState, n: int, test,
+              by_p: bool | None = None) -> float:
+    """The critical point's fraction t of the segment a (stable) -> b (unstable) in its load:
+    the zero of the quadratic through the eigenvalues at c (a stable state before a, or None),
+    a and b, else of the line through a and b."""
+    if by_p is None:
+        by_p = b.pressure_kpa > a.pressure_kpa
+    mu_a, mu_b = test(a, n)[1], test(b, n)[1]
+    t = _zero(mu_a, mu_b)
+    if c is None:
+        return t
+    la, lb, lc = _load(a, by_p), _load(b, by_p), _load(c, by_p)
+    mu_c = test(c, n)[1]
+    if not (lb != la and lc < la and math.isfinite(mu_c)):
+        return t
+    tq = _quadratic_zero((lc - la) / (lb - la), mu_c, mu_a, mu_b)
+    return t if tq is None else tq
+
+
+def _quadratic_zero(tc: float, mu_c: float, mu_a: float, mu_b: float) -> float | None:
+    """The zero in [0, 1] of the parabola through (tc, mu_c), (0, mu_a), (1, mu_b) (tc < 0),
+    mu_a > 0 > mu_b; None if there is none or the data are not finite."""
+    if not (all(map(math.isfinite, (tc, mu_c, mu_a, mu_b))) and mu_a > 0 > mu_b and tc < 0):
+        return None
+    # mu(t) = mu_a + p t + q t^2 with mu(1) = mu_b and mu(tc) = mu_c
+    q = ((mu_c - mu_a) / tc - (mu_b - mu_a)) / (tc - 1.0)
+    p = (mu_b - mu_a) - q
+    if abs(q) < 1e-14 * (abs(p) + abs(mu_a)):
+        return float(min(max(-mu_a / p, 0.0), 1.0))
+    disc = p * p - 4.0 * q * mu_a
+    if disc < 0:
+        return None
+    r = math.sqrt(disc)
+    roots = [t for t in ((-p - r) / (2 * q), (-p + r) / (2 * q)) if 0.0 <= t <= 1.0]
+    return min(roots) if roots else None
 
 
 def _locate(prob, H: Harmonic, a: PathState, b: PathState, n: int, test, refine: int,
-            added: list) -> dict:
-    """The critical point of harmonic n between the stable state a and the unstable b,
-    narrowed by Newton solves at the estimate: by pressure control at the pressure where the
-    line through their eigenvalues (``test``) crosses zero (the eigenvalue is close to linear
-    in the pressure) while the pressure rises along the segment, else by volume control at the
-    input volume. The states solved are appended to ``added``."""
+            c: PathState | None = None) -> dict:
+    """The critical point of harmonic n between the stable state a and the unstable b (c: a
+    tested stable state before a, or None): up to ``refine`` Newton solves at the estimate
+    (:func:`_estimate`) narrow the bracket -- by pressure control while the pressure rises
+    along the segment, else by volume control at the input volume; then the equilibrium at
+    the final estimate is solved and its quantities reported (the estimate's load within the
+    bracket; linear interpolation of the bracket's states if that solve fails)."""
     import dataclasses
 
-    mu_a, mu_b = test(a, n)[1], test(b, n)[1]
-    for _ in range(refine):
-        t = _zero(mu_a, mu_b)
-        by_p = b.pressure_kpa > a.pressure_kpa
-        la, lb = ((a.pressure_kpa, b.pressure_kpa) if by_p
-                  else (a.input_volume_ml, b.input_volume_ml))
-        if abs(lb - la) <= SCAN_LOAD_RTOL * max(abs(lb), 1e-9):
-            break
-        load = la + t * (lb - la)
-        ctrl = "pressure" if by_p else "volume"
-        p = dataclasses.replace(prob, control=ctrl)
+    by_p = b.pressure_kpa > a.pressure_kpa
+    ctrl = "pressure" if by_p else "volume"
+    p = dataclasses.replace(prob, control=ctrl)
+
+    def solve(load: float) -> PathState | None:
         # from the stable end (a linear interpolation of the states is no equilibrium: the
         # sheet's tension-field force is not linear in them, and Newton may leave from it)
         solved = p.solve(a.x, a.pressure_kpa, load)
         if solved is None:
             solved = p.solve(b.x, b.pressure_kpa, load)
         if solved is None:
-            break
+            return None
         xm, Pm, _ = solved
         stp = p.step(xm, Pm)
-        mid = PathState(xm, Pm, load, ctrl, stp.input_volume_ml, stp.phi_deg,
-                        stp.dome_height_mm, stp.cavity_volume_ml)
-        added.append(mid)
-        k, mu_m = test(mid, n)
-        if k <= 0:
-            a, mu_a = mid, mu_m
+        return PathState(xm, Pm, load, ctrl, stp.input_volume_ml, stp.phi_deg,
+                         stp.dome_height_mm, stp.cavity_volume_ml)
+
+    for _ in range(refine):
+        la, lb = _load(a, by_p), _load(b, by_p)
+        if abs(lb - la) <= SCAN_LOAD_RTOL * max(abs(lb), 1e-9):
+            break
+        mid = solve(la + _estimate(c, a, b, n, test, by_p) * (lb - la))
+        if mid is None:
+            break
+        if test(mid, n)[0] <= 0:
+            a, c = mid, a
         else:
-            b, mu_b = mid, mu_m
-    return _interp(a, b, _zero(mu_a, mu_b))
+            b = mid
+    t = _estimate(c, a, b, n, test, by_p)
+    la, lb = _load(a, by_p), _load(b, by_p)
+    if SCAN_SOLVE_CRITICAL and 0.0 < t < 1.0:
+        crit = solve(la + t * (lb - la))
+        if crit is not None:
+            return {k: float(getattr(crit, k)) for k in _KEYS}
+    return _interp(a, b, t)
 
 
 def _zero(mu_a: float, mu_b: float) -> float:

@@ -371,9 +371,11 @@ def _stretch_limit(prob: _Problem) -> float:
 
 
 def _advance(prob: _Problem, path: _Path, target: float, total: float,
-             progress: Callable[[float], None] | None) -> None:
+             progress: Callable[[float], None] | None,
+             check: Callable[[_Path], str | None] | None = None) -> None:
     """Raise the load from path.lam to ``target`` in adaptive sub-steps (halved on failure,
-    grown by 1.5 after an easy solve); sets path.stopped if it cannot get there."""
+    grown by 1.5 after an easy solve); sets path.stopped if it cannot get there, or when
+    ``check`` (called with the path after each accepted sub-step) returns a reason."""
     gap = target - path.lam
     dl = gap
     while path.lam < target - 1e-12:
@@ -408,6 +410,8 @@ def _advance(prob: _Problem, path: _Path, target: float, total: float,
         if progress:
             progress(min(path.lam / total, 1.0))
         path.stopped = _ballooning(step, path.P, limit)
+        if not path.stopped and check is not None:
+            path.stopped = check(path)
         if path.stopped:
             path.steps.append(step)
             return
@@ -625,9 +629,11 @@ def _continuation(prob: _Problem, targets: list[float],
 
 
 def _continue_under_pressure(prob: _Problem, path: _Path, targets: list[float],
-                             progress: Callable[[float], None] | None) -> _Path:
+                             progress: Callable[[float], None] | None,
+                             check: Callable[[_Path], str | None] | None = None) -> _Path:
     """Go on from a volume-controlled path under pressure control (the load parameter is now
-    the pressure, so the predictor's history carries over) through ``targets`` (kPa)."""
+    the pressure, so the predictor's history carries over) through ``targets`` (kPa); ``check``
+    as in :func:`_advance`."""
     path.lam = path.P
     if path.prev is not None:
         path.prev = (path.prev[0], path.prev[1], path.prev[1])
@@ -635,7 +641,7 @@ def _continue_under_pressure(prob: _Problem, path: _Path, targets: list[float],
     for target in targets:
         if target <= path.P:
             continue
-        _advance(prob, path, target, total, progress)
+        _advance(prob, path, target, total, progress, check)
         if path.stopped:
             break
         path.steps.append(prob.step(path.x, path.P))
@@ -696,7 +702,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         half = (lambda f: progress(0.5 * f)) if progress else None
         rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
         path = _continuation(prob, targets, half)
-        H, known = None, None
+        H, known, check = None, None, None
         if not path.stopped and stability and stop_at_bifurcation:
             from moldgen.simulate.bifurcation import unstable_harmonics
             from moldgen.simulate.stability import Harmonic
@@ -710,9 +716,21 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
                                 f"is unstable against the harmonic(s) n = "
                                 f"{', '.join(map(str, bad))}: the run does not go on under "
                                 "pressure")
+
+            def check(p: _Path) -> str | None:
+                # each state the pressure leg accepts is tested (the scan reuses the tests):
+                # the run stops at the first unstable one -- the envelope ends at the
+                # critical point before it, and the load steps beyond it are not needed
+                k = len(p.states) - 1
+                bad = unstable_harmonics(H, p.states[k], cache=known, k=k)
+                if not bad:
+                    return None
+                return (f"bifurcation: the axisymmetric state at P = {p.P:.4g} kPa (V_in = "
+                        f"{p.states[k].input_volume_ml:.4g} mL) is unstable against the "
+                        f"harmonic(s) n = {', '.join(map(str, bad))}: the run stops there")
         if not path.stopped:
             path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
-                                            path, then, rest)
+                                            path, then, rest, check)
         control = "volume+pressure"
     else:
         path = _continuation(prob, targets, progress)

@@ -122,7 +122,7 @@ def section_from_spec(spec, *, channel_face: str = "bonded", bond: float | None 
     bond = C.BOND_FILM_MM if bond is None else float(bond)
     if not (0.0 <= bond <= 10.0):
         raise SpecError("--bond-film", bond, "a thickness in [0, 10] mm")
-    lay = layout_from_spec(spec, check_inlet_clearance=False)
+    lay = layout_from_spec(spec, check_inlet_clearance=False, with_port=False)
     n = int(math.floor(lay.turns)) + 1
     ring_r = tuple(float(x) for x in np.linspace(lay.r_start, lay.r_end, n))
     from moldgen.geometry.volumes import bottom_pour_mm

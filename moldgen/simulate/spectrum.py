@@ -62,10 +62,12 @@ def inertia(K) -> tuple[int, int]:
     return int(np.sum(d < 0)), int(np.sum(d > 0))
 
 
-def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0) -> float:
+def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0, solve=None) -> float:
     """The algebraically lowest of the ``k`` eigenvalues nearest ``sigma`` of the pencil
     (K, M), M = identity on the first ``nu_free`` (displacement) dofs and 0 on the pressure
-    ones -- the eigenvalues of K's displacement Schur complement."""
+    ones -- the eigenvalues of K's displacement Schur complement. ``solve``: a solve with K
+    already factored (sigma = 0 only; e.g. the LDL^T of :func:`factor_inertia`), else K -
+    sigma M is factored here (SuperLU)."""
     from scipy.sparse import diags
     from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
@@ -73,8 +75,9 @@ def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0) -> float:
     mdiag = np.zeros(nf)
     mdiag[:nu_free] = 1.0
     M = diags(mdiag).tocsc()
-    lu = splu((K - sigma * M).tocsc())
-    op = LinearOperator(K.shape, matvec=lu.solve, dtype=float)
+    if solve is None or sigma != 0.0:
+        solve = splu((K - sigma * M).tocsc()).solve
+    op = LinearOperator(K.shape, matvec=solve, dtype=float)
     vals = eigsh(K, k=k, M=M, sigma=sigma, OPinv=op, which="LM", return_eigenvectors=False,
                  tol=1e-8)
     return float(np.min(vals))

@@ -348,7 +348,8 @@ class Harmonic(WallAndSheet):
         mu = nearest_eigenvalue(K, solve, self.nu3_free(n))
         if k > 0 and mu > 0:      # the negative one is not the nearest: ask ARPACK for it
             try:
-                mu = min(mu, lowest_eigenvalue(K, self.nu3_free(n), k=min(k + 3, 8)))
+                mu = min(mu, lowest_eigenvalue(K, self.nu3_free(n), k=min(k + 3, 8),
+                                                solve=solve))
             except Exception:     # noqa: BLE001 -- keep the inertia's verdict
                 pass
         return k, mu
