@@ -419,6 +419,11 @@ def _advance(prob: _Problem, path: _Path, target: float, total: float,
             dl *= 1.5
 
 
+#: the as-built verdict's pressure leg tests the stability of every this many accepted states
+#: and stops at the first unstable one (simulate's stop_at_bifurcation)
+SIM_CHECK_EVERY = 2
+
+
 #: the load interval (relative) to which the point where a face passes the end of the fitted
 #: range is bracketed (so the reported stop does not depend on the step sequence)
 SIM_STOP_LOAD_RTOL = 0.01
@@ -717,11 +722,17 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
                                 f"{', '.join(map(str, bad))}: the run does not go on under "
                                 "pressure")
 
+            last_tested = [k]
+
             def check(p: _Path) -> str | None:
-                # each state the pressure leg accepts is tested (the scan reuses the tests):
-                # the run stops at the first unstable one -- the envelope ends at the
-                # critical point before it, and the load steps beyond it are not needed
+                # every SIM_CHECK_EVERY-th state the pressure leg accepts is tested (the scan
+                # reuses the tests and bisects the others): the run stops at the first
+                # unstable one -- the envelope ends at the critical point before it, and the
+                # load steps beyond it are not needed
                 k = len(p.states) - 1
+                if k - last_tested[0] < SIM_CHECK_EVERY:
+                    return None
+                last_tested[0] = k
                 bad = unstable_harmonics(H, p.states[k], cache=known, k=k)
                 if not bad:
                     return None
