@@ -421,3 +421,12 @@ def test_petal_sheet_in_the_section_and_its_n0_tangent():
     K = K0[idx][:, idx][m.free][:, m.free]
     assert abs(K - K_axi).max() <= 1e-12 * abs(K_axi).max()
     assert "cut into 8 petals" in __import__("moldgen.construction").construction.describe(spec)
+
+
+def test_lowest_eigenvalue_is_reproducible(state):
+    """The same state gives the same lowest eigenvalue to the last bit: ARPACK starts from a
+    fixed vector (its default start is random, and a design's report.json differed in the 11th
+    digit from one build to the next)."""
+    m, _, x, P = state
+    h = Harmonic(m)
+    assert h.lowest(x, P, 2) == h.lowest(x, P, 2)

@@ -78,6 +78,9 @@ def lowest_eigenvalue(K, nu_free: int, k: int = 3, sigma: float = 0.0, solve=Non
     if solve is None or sigma != 0.0:
         solve = splu((K - sigma * M).tocsc()).solve
     op = LinearOperator(K.shape, matvec=solve, dtype=float)
+    # a fixed start vector (in M's range): ARPACK's default is random, and the same design
+    # must give the same report twice (it differed in the 11th digit)
+    v0 = mdiag * np.random.default_rng(0).standard_normal(nf)
     vals = eigsh(K, k=k, M=M, sigma=sigma, OPinv=op, which="LM", return_eigenvectors=False,
-                 tol=1e-8)
+                 tol=1e-8, v0=v0)
     return float(np.min(vals))
