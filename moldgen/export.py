@@ -176,8 +176,9 @@ class Staging:
         remove_dead_temp_files(self.out_dir)  # what a killed build left
         return self
 
-    def add(self, name: str, data: bytes) -> Path:
-        """Write ``data`` to a temporary file next to ``out_dir / name``; returns the final path."""
+    def add(self, name: str, data: bytes | Iterable[bytes]) -> Path:
+        """Write ``data`` (bytes, or an iterable of byte pieces written as they come) to a
+        temporary file next to ``out_dir / name``; returns the final path."""
         final = self.out_dir / name
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.{os.getpid()}.", suffix=".tmp",
@@ -187,7 +188,11 @@ class Staging:
         try:
             os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; files are for sharing
             with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
+                if isinstance(data, (bytes, bytearray, memoryview)):
+                    fh.write(data)
+                else:
+                    for piece in data:
+                        fh.write(piece)
                 fh.flush()
                 os.fsync(fh.fileno())
         except OSError as exc:  # ENOSPC, EDQUOT, EIO: one line, the temp file removed

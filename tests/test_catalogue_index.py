@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+import moldgen
 from moldgen import catalogue as cat
 from moldgen.catalogue import index, rows
 from moldgen.cli.catalogue import _Progress
@@ -243,3 +244,91 @@ def test_workers_are_pinned_one_core_each_only_when_they_fit():
     assert _worker_cpus(len(cpus) + 1) == []
     if len(cpus) >= 2:
         assert _worker_cpus(2) == cpus
+
+
+# --- the index is streamed from the run's row store -----------------------------------------
+
+def _store_of(tmp_path, rows_list):
+    from moldgen.catalogue.run import RowStore
+
+    store_ = RowStore(tmp_path / ".tmp")
+    for r in reversed(rows_list):  # arrival order is not grid order
+        store_.add(r)
+    store_.order(r["id"] for r in rows_list)
+    return store_
+
+
+def _many_rows(n):
+    out = []
+    for i in range(n):
+        r = _row(f"d{i:05d}", spec={"theta": -3 + 6 * i / max(n - 1, 1), "rin": 0.0,
+                                    "R": 38.0, "name": f"n{i}", "profile": "flat"},
+                 as_built_phi_4ml_deg=1.0 + i, cavity_volume_ml=4.0, triangles=1000 + i,
+                 preview={"layout": "layout.svg"}, files=[f"f{j}.stl" for j in range(8)],
+                 manifest={"a.stl": "0" * 64}, nested={"l": [], "d": {}, "x": [1, {"y": None}]})
+        if i % 7 == 3:
+            r = dict(r, status="failed", error=f"boom <{i}> & \"q\"", files=[])
+        out.append(r)
+    return out
+
+
+@pytest.mark.parametrize("n", [0, 1, 5])
+def test_streamed_index_is_the_whole_document_dumped(tmp_path, n):
+    """index.json written row by row is byte for byte ``dumps`` of the whole document (the
+    text written before the index was streamed), and the CSV and page are what the functions
+    over a list of rows give."""
+    from moldgen.catalogue.run import CatalogueResult
+    from moldgen.catalogue.store import dumps
+
+    rows_list = _many_rows(n)
+    grid = {"theta": sorted({r["spec"]["theta"] for r in rows_list}) or [0.0]}
+    rs = _store_of(tmp_path, rows_list)
+    assert list(rs) == rows_list and len(rs) == n and rs[-1:] == rows_list[-1:]
+    root = tmp_path / "cat"
+    root.mkdir()
+    result = CatalogueResult(root, rs, grid, 0.0, [])
+    index.write_index(result)
+    plain = [{k: v for k, v in r.items() if k != "manifest"} for r in rows_list]
+    summary = {"built": sum(r["status"] == "built" for r in rows_list), "skipped": 0,
+               "failed": sum(r["status"] == "failed" for r in rows_list), "total": n}
+    doc = {"tool_version": moldgen.__version__,
+           "grid": grid, "summary": summary, "designs": plain}
+    assert (root / "index.json").read_text() == dumps(doc)
+    assert (root / "index.csv").read_text() == index.index_csv(plain)
+    assert (root / "index.html").read_text() == index.index_html(plain, grid, summary)
+    assert (result.built, result.failed) == (summary["built"], summary["failed"])
+
+
+def test_row_store_keeps_the_last_row_of_an_id(tmp_path):
+    rs = _store_of(tmp_path, [_row("a"), _row("b")])
+    rs.add(_row("a", status="failed", error="again"))
+    assert [r["status"] for r in rs] == ["failed", "built"] and rs.count("failed") == 1
+    with pytest.raises(KeyError):
+        rs.order(["a", "zzz"])
+
+
+def test_writing_the_index_holds_one_row_at_a_time(tmp_path):
+    """The allocations while the index is written do not grow with the number of rows
+    beyond the few values per row that the summary plots draw (< 1.5 kB a row here; each
+    row is ~3 kB of JSON, and holding the rows, or the page's text, took > 10 kB a row)."""
+    import tracemalloc
+
+    from moldgen.catalogue.run import CatalogueResult
+
+    index.prepare()
+    peaks = {}
+    for n in (60, 360):
+        rs = _store_of(tmp_path / str(n), _many_rows(n))
+        root = tmp_path / f"cat{n}"
+        root.mkdir()
+        result = CatalogueResult(root, rs, {"theta": [0.0, 1.0]}, 0.0, [])
+        index.write_index(result)  # warm (imports, caches)
+        tracemalloc.start()
+        try:
+            base = tracemalloc.get_traced_memory()[0]
+            index.write_index(result)
+            peaks[n] = tracemalloc.get_traced_memory()[1] - base
+        finally:
+            tracemalloc.stop()
+    per_row = (peaks[360] - peaks[60]) / 300
+    assert per_row < 1500, (peaks, per_row)

@@ -11,8 +11,9 @@ from __future__ import annotations
 import csv
 import functools
 import io
+import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence
 
 import moldgen
 from moldgen.catalogue.rows import (AS_BUILT_COLUMNS, OPTIONAL_COLUMNS, RESULT_COLUMNS,
@@ -57,50 +58,113 @@ FIELD_LABEL = {"R": "R mm", "rin": "R_in/R", "theta": "θ °", "h_s": "h_s mm", 
 THUMBS = (("layout", 96, 96), ("profile", 150, 89))
 
 
-def index_rows(result: "CatalogueResult") -> list[dict[str, Any]]:
-    """Rows for index.json: the stored rows (without a per-file ``manifest``, which rows of
+def _index_row(r: Mapping[str, Any]) -> dict[str, Any]:
+    """A row as index.json holds it: without a per-file ``manifest`` (which rows of
     catalogues made before the build's manifest was the test carried)."""
-    return [{k: v for k, v in r.items() if k != "manifest"} for r in result.rows]
+    return {k: v for k, v in r.items() if k != "manifest"}
 
 
-def optional_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+def index_rows(result: "CatalogueResult") -> list[dict[str, Any]]:
+    """Rows for index.json: the stored rows (without a per-file ``manifest``)."""
+    return [_index_row(r) for r in result.rows]
+
+
+#: Row values the summary plots draw.
+PLOT_KEYS = ("as_built_phi_4ml_deg", "as_built_phi_working_deg", "cavity_volume_ml")
+
+
+class _Survey:
+    """What the index needs to know of all rows before it writes the first: the optional
+    columns some row has, the varying spec fields and the summary plots' points -- one pass
+    over ``rows``, keeping per row only the few values the plots draw."""
+
+    def __init__(self, rows: Iterable[Mapping[str, Any]], grid: Mapping[str, Sequence[Any]]):
+        present: set[str] = set()
+        as_built = simulated = False
+        keys = {*grid, "R", "rin", "theta"}
+        self.plot_rows: list[dict[str, Any]] = []
+        for r in rows:
+            present.update(k for k in OPTIONAL_COLUMNS if r.get(k) is not None)
+            as_built = as_built or bool(r.get("as_built_convex_face"))
+            simulated = simulated or bool(r.get("simulate"))
+            spec = r.get("spec") or {}
+            self.plot_rows.append({"status": r.get("status"),
+                                   "spec": {k: v for k, v in spec.items() if k in keys},
+                                   **{k: r.get(k) for k in PLOT_KEYS}})
+        self.optional = [k for k in OPTIONAL_COLUMNS if k in present]
+        if as_built:
+            self.optional += list(AS_BUILT_COLUMNS)
+        if simulated:
+            self.optional += list(SIMULATE_COLUMNS)
+        self.varying = _varying(self.plot_rows, grid)
+
+
+def optional_columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
     """The optional prediction and simulation columns that some row has a value for (the
     simulation's all three when any row was simulated)."""
-    cols = [k for k in OPTIONAL_COLUMNS if any(r.get(k) is not None for r in rows)]
-    if any(r.get("as_built_convex_face") for r in rows):
-        cols += list(AS_BUILT_COLUMNS)
-    if any(r.get("simulate") for r in rows):
-        cols += list(SIMULATE_COLUMNS)
-    return cols
+    return _Survey(rows, {}).optional
 
 
 def write_index(result: "CatalogueResult") -> dict[str, Path]:
-    """index.json, index.csv and index.html in the root, written atomically together."""
+    """index.json, index.csv and index.html in the root, written atomically together.
+
+    Streamed: the rows are read (from the run's :class:`~moldgen.catalogue.run.RowStore`)
+    once to survey them and once per file, and each file is written row by row, so writing
+    the index holds one row at a time, not the catalogue."""
     root = result.root
-    rows = index_rows(result)
+    rows = result.rows
+    survey = _Survey(rows, result.grid)
     summary = {"built": result.built, "skipped": result.skipped, "failed": result.failed,
                "total": len(rows)}
-    doc = {"tool_version": moldgen.__version__, "grid": result.grid, "summary": summary,
-           "designs": rows}
-    texts = {"index.json": dumps(doc), "index.csv": index_csv(rows),
-             "index.html": index_html(rows, result.grid, summary)}
+    head = {"tool_version": moldgen.__version__, "grid": result.grid, "summary": summary}
+    texts = {"index.json": _json_chunks(head, "designs", (_index_row(r) for r in rows)),
+             "index.csv": _csv_chunks(rows, survey.optional),
+             "index.html": _html_chunks(rows, result.grid, summary, survey)}
     write_files(root, texts)
     return {name: root / name for name in INDEX_FILES}
 
 
+def _json_chunks(head: Mapping[str, Any], key: str, items: Iterable[Any]) -> Iterator[str]:
+    """:func:`~moldgen.catalogue.store.dumps` of ``{**head, key: list(items)}``, as pieces,
+    one item at a time (the same text: with ``indent=2`` an item at depth 2 is its own
+    ``dumps`` with every line indented by 4 spaces; JSON strings hold no raw newline)."""
+    text = dumps(head).rstrip("\n")
+    if head:
+        assert text.endswith("\n}"), text[-10:]
+        yield text[:-2] + ",\n  " + json.dumps(key) + ": ["
+    else:
+        yield "{\n  " + json.dumps(key) + ": ["
+    first = True
+    for item in items:
+        yield ("\n    " if first else ",\n    ") + dumps(item).rstrip("\n").replace("\n", "\n    ")
+        first = False
+    yield "]\n}\n" if first else "\n  ]\n}\n"
+
+
 def index_csv(rows: Sequence[Mapping[str, Any]]) -> str:
+    return "".join(_csv_chunks(rows, optional_columns(rows)))
+
+
+def _csv_chunks(rows: Iterable[Mapping[str, Any]], optional: Sequence[str]) -> Iterator[str]:
     spec_cols = [*FIELD_NAMES, "R_in"]
-    result_cols = [*RESULT_COLUMNS, *optional_columns(rows)]
+    result_cols = [*RESULT_COLUMNS, *optional]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
+
+    def take() -> str:
+        text = buf.getvalue()
+        buf.seek(0)
+        buf.truncate()
+        return text
     w.writerow(["id", "status", "error", *spec_cols, *result_cols, "files"])
+    yield take()
     for r in rows:
         spec = r.get("spec") or {}
         w.writerow([r["id"], r["status"], r.get("error") or "",
                     *[_csv(spec.get(c)) for c in spec_cols],
                     *[_csv(r.get(c)) for c in result_cols],
                     ";".join(f"{r['id']}/{f}" for f in r.get("files") or [])])
-    return buf.getvalue()
+        yield take()
 
 
 def _csv(v: Any) -> str:
@@ -140,21 +204,26 @@ def _template():
 def index_html(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[Any]],
                summary: Mapping[str, Any]) -> str:
     """The catalogue page (paths relative to the catalogue root)."""
+    return "".join(_html_chunks(rows, grid, summary, _Survey(rows, grid)))
+
+
+def _html_chunks(rows: Sequence[Mapping[str, Any]], grid: Mapping[str, Sequence[Any]],
+                 summary: Mapping[str, Any], survey: _Survey) -> Iterator[str]:
+    """The page as pieces (Jinja's ``generate``), each row made as the template reaches it."""
     from markupsafe import Markup
 
-    varying = _varying(rows, grid)
-    shown = [c for c in PAGE_COLUMNS
-             if c[1] in RESULT_COLUMNS or c[1] in optional_columns(rows)]
+    varying = survey.varying
+    shown = [c for c in PAGE_COLUMNS if c[1] in RESULT_COLUMNS or c[1] in survey.optional]
     columns = [{"key": k, "label": FIELD_LABEL.get(k, k)} for k in varying]
     columns += [{"key": key, "label": label} for label, key, _ in shown]
     grid_text = "; ".join(f"{k} = {', '.join(_g(v) for v in vs)}" for k, vs in grid.items())
-    return _template().render(
+    return _template().generate(
         summary={"total": summary.get("total", len(rows)), "built": summary.get("built", 0),
                  "skipped": summary.get("skipped", 0), "failed": summary.get("failed", 0)},
         grid_text=grid_text,
-        plots=[Markup(svg) for svg in summary_plots(rows, grid)],
+        plots=[Markup(svg) for svg in summary_plots(survey.plot_rows, grid)],
         columns=columns,
-        rows=[_page_row(r, varying, shown) for r in rows],
+        rows=(_page_row(r, varying, shown) for r in rows),
         data={"n": len(rows)},
     )
 

@@ -170,6 +170,13 @@ def run_inline(tasks: Sequence[dict], on_row: OnRow) -> None:
         on_row(build_one(task))
 
 
+#: Designs a catalogue keeps submitted to a Dask cluster at once, per worker thread of the
+#: cluster (at least :data:`DASK_MIN_INFLIGHT`): enough that no thread waits for the client,
+#: few enough that the client's futures and tasks do not grow with the catalogue.
+DASK_INFLIGHT_PER_THREAD = 2
+DASK_MIN_INFLIGHT = 16
+
+
 def run_dask(tasks: Sequence[dict], scheduler: Any, on_row: OnRow) -> None:
     import uuid
 
@@ -183,15 +190,32 @@ def run_dask(tasks: Sequence[dict], scheduler: Any, on_row: OnRow) -> None:
         raise CatalogueError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
     with client:
         nonce = uuid.uuid4().hex[:8]
-        futures = client.map(build_one, tasks, pure=False,
-                             key=[f"moldgen-build-{t['id']}-{nonce}" for t in tasks])
-        task_of = {f.key: t for f, t in zip(futures, tasks)}
-        for fut in as_completed(futures):
+        try:
+            threads = sum(client.nthreads().values())
+        except Exception:  # noqa: BLE001 - an old scheduler: the floor
+            threads = 0
+        window = max(DASK_MIN_INFLIGHT, DASK_INFLIGHT_PER_THREAD * threads)
+        pending = iter(tasks)
+        task_of: dict[str, dict] = {}
+        running = as_completed()
+
+        def submit() -> None:
+            task = next(pending, None)
+            if task is not None:
+                fut = client.submit(build_one, task, pure=False,
+                                    key=f"moldgen-build-{task['id']}-{nonce}")
+                task_of[fut.key] = task
+                running.add(fut)
+        for _ in range(window):
+            submit()
+        for fut in running:
+            task = task_of.pop(fut.key)
             try:
                 row = fut.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker etc.: this design only
-                row = failed_row(task_of[fut.key], f"dask: {error_text(exc)}")
+                row = failed_row(task, f"dask: {error_text(exc)}")
             on_row(row)
+            submit()
 
 
 # --- the local pool ----------------------------------------------------------------------------
@@ -303,6 +327,32 @@ class _Worker:
         self.conn = parent
         self.inflight: deque[dict] = deque()
         self.stopping = False
+
+
+class _Pending:
+    """The tasks not sent yet: the ones a dead worker held (first), then the rest of
+    ``tasks`` in order, each taken only when it is sent (``tasks`` is sized and may make its
+    task dicts on demand; this queue holds just the re-queued ones)."""
+
+    def __init__(self, tasks: Sequence[dict]) -> None:
+        self._rest = iter(tasks)
+        self._left = len(tasks)
+        self._back: deque[dict] = deque()
+
+    def __len__(self) -> int:
+        return len(self._back) + self._left
+
+    def popleft(self) -> dict:
+        if self._back:
+            return self._back.popleft()
+        self._left -= 1
+        return next(self._rest)
+
+    def appendleft(self, task: dict) -> None:
+        self._back.appendleft(task)
+
+    def extendleft(self, tasks) -> None:
+        self._back.extendleft(tasks)
 
 
 class LocalPool:
@@ -432,7 +482,7 @@ class LocalPool:
         from multiprocessing.connection import wait
 
         self.warm_up()
-        pending = deque(tasks)
+        pending = _Pending(tasks)
         while len(self.workers) < min(self.jobs, len(pending)):
             self._new_worker()
         for w in self.workers:
@@ -454,7 +504,7 @@ class LocalPool:
                         self._feed(w, pending)
         self.stop()
 
-    def _feed(self, w: _Worker, pending: deque) -> None:
+    def _feed(self, w: _Worker, pending: "_Pending") -> None:
         """Top up the worker's queue; near the end only idle workers get a task (a task
         queued behind a long one while another worker idles would lengthen the run)."""
         while pending and (not w.inflight or (len(w.inflight) < CATALOGUE_PREFETCH
@@ -479,7 +529,7 @@ class LocalPool:
             return False
         return w.proc.exitcode is None
 
-    def _replace(self, w: _Worker, pending: deque, on_row: OnRow) -> None:
+    def _replace(self, w: _Worker, pending: "_Pending", on_row: OnRow) -> None:
         """A dead worker: fail the design it was building, re-queue the rest, start another."""
         w.proc.join(timeout=CATALOGUE_JOIN_TIMEOUT_S)
         w.conn.close()

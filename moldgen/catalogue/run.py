@@ -4,30 +4,92 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 from moldgen.catalogue import pool, store
 from moldgen.catalogue.grid import Design
 from moldgen.catalogue.rows import failed_row
 from moldgen.catalogue.store import (DESIGN_FILE, STATUS_BUILT, STATUS_FAILED,
-                                     STATUS_SKIPPED, CatalogueError)
+                                     STATUS_SKIPPED, TMP_DIR, CatalogueError)
 
 Progress = Callable[[dict[str, Any], int, int], None]
+
+
+class RowStore(Sequence):
+    """The rows of one run, in grid order, kept on disk rather than in this process.
+
+    Each row is appended as one JSON line to an anonymous temporary file in the root's temp
+    area (unlinked at once: nothing is left behind, even after ``kill -9``) as it arrives;
+    this process holds only its offset and the counts per status, so a run's memory does not
+    grow with the number of designs. Reading a row parses its line again (the JSON that
+    ``design.json`` and ``index.json`` hold: lists where a worker sent tuples). Read it while
+    the result is alive: the file closes with it.
+    """
+
+    def __init__(self, directory: Path) -> None:
+        import tempfile
+        import weakref
+
+        directory.mkdir(parents=True, exist_ok=True)
+        self._fh = tempfile.TemporaryFile("w+b", dir=directory)
+        weakref.finalize(self, self._fh.close)
+        self._offset: dict[str, int] = {}
+        self._status: dict[str, str] = {}
+        self._order: list[str] = []
+
+    def add(self, row: Mapping[str, Any]) -> int:
+        """Store ``row`` (a later row of the same id replaces it); the number of ids stored."""
+        fh = self._fh
+        fh.seek(0, os.SEEK_END)
+        self._offset[row["id"]] = fh.tell()
+        self._status[row["id"]] = row["status"]
+        fh.write(store.dumps_line(row))
+        return len(self._offset)
+
+    def order(self, ids: Iterable[str]) -> None:
+        """The rows to show, in this order (the grid's): every id must have been stored."""
+        self._order = [i for i in ids]
+        missing = [i for i in self._order if i not in self._offset]
+        if missing:
+            raise KeyError(missing[0])
+
+    def __len__(self) -> int:
+        return len(self._order)
+
+    def _read(self, did: str) -> dict[str, Any]:
+        self._fh.seek(self._offset[did])
+        return json.loads(self._fh.readline())
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self._read(d) for d in self._order[i]]
+        return self._read(self._order[i])
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        for did in self._order:
+            yield self._read(did)
+
+    def count(self, status: str) -> int:  # type: ignore[override]  (Sequence.count: a value)
+        return sum(1 for i in self._order if self._status[i] == status)
 
 
 @dataclass
 class CatalogueResult:
     root: Path
-    rows: list[dict[str, Any]]
+    rows: Sequence[dict[str, Any]]  # a RowStore after run_catalogue, or any list of rows
     grid: dict[str, list[Any]]
     wall_s: float
     removed_stale: list[str]
 
     def count(self, status: str) -> int:
+        if isinstance(self.rows, RowStore):
+            return self.rows.count(status)
         return sum(1 for r in self.rows if r["status"] == status)
 
     @property
@@ -48,16 +110,16 @@ class CatalogueResult:
 
 
 class _Recorder:
-    """Collects rows by id and reports each to ``progress(row, done, total)``."""
+    """Stores each row (:class:`RowStore`) and reports it to ``progress(row, done, total)``."""
 
-    def __init__(self, total: int, progress: Progress | None) -> None:
-        self.rows: dict[str, dict[str, Any]] = {}
+    def __init__(self, total: int, progress: Progress | None, rows: RowStore) -> None:
+        self.rows = rows
         self.total, self.progress = total, progress
 
     def __call__(self, row: dict[str, Any]) -> None:
-        self.rows[row["id"]] = row
+        done = self.rows.add(row)
         if self.progress is not None:
-            self.progress(row, len(self.rows), self.total)
+            self.progress(row, done, self.total)
 
 
 def run_catalogue(designs: Iterable[Design], root: str | os.PathLike, *,
@@ -98,7 +160,8 @@ def run_catalogue(designs: Iterable[Design], root: str | os.PathLike, *,
             local.warm_up()  # the forkserver imports on one core while we plan ...
             index.prepare()  # ... and load the page template on the other
         removed = store.clean_stale(root)
-        record = _Recorder(len(designs), progress)
+        rows = RowStore(root / TMP_DIR)
+        record = _Recorder(len(designs), progress, rows)
         simulate = dict(simulate) if simulate else None
         tasks = _plan(designs, root, parts, formats, preview, builder, force, record, simulate,
                       verify)
@@ -110,8 +173,9 @@ def run_catalogue(designs: Iterable[Design], root: str | os.PathLike, *,
         elif tasks:
             pool.run_inline(tasks, record)
         # the workers exit while the index is written; leaving the block joins them
-        result = CatalogueResult(root, [record.rows[d.id] for d in designs], dict(grid or {}),
-                                 time.perf_counter() - t0, removed)
+        rows.order(d.id for d in designs)
+        result = CatalogueResult(root, rows, dict(grid or {}), time.perf_counter() - t0,
+                                 removed)
         index.write_index(result)
     return result
 
@@ -124,38 +188,81 @@ def _likely_work(root: Path, designs: Sequence[Design], force: bool) -> int:
     return sum(1 for d in valid if not (root / d.id / DESIGN_FILE).is_file())
 
 
+class _Tasks(Sequence):
+    """The build tasks of ``designs``, each task dict made when it is taken (a worker's
+    queue holds a few; the rest of the catalogue is the designs themselves)."""
+
+    def __init__(self, designs: list[Design], common: Mapping[str, Any]) -> None:
+        self.designs, self.common = designs, dict(common)
+
+    def __len__(self) -> int:
+        return len(self.designs)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self._task(d) for d in self.designs[i]]
+        return self._task(self.designs[i])
+
+    def _task(self, d: Design) -> dict[str, Any]:
+        return {"id": d.id, "spec": dataclasses.asdict(d.spec), **self.common}
+
+
 def _plan(designs: Sequence[Design], root: Path, parts: list[str] | None,
           formats: Sequence[str], preview: bool, builder: str, force: bool,
           record: _Recorder, simulate: dict[str, Any] | None = None,
-          verify: bool = True) -> list[dict[str, Any]]:
-    """Record the invalid and the up-to-date designs; return the tasks of the rest."""
-    to_check = [d.id for d in designs if d.spec is not None and not force]
+          verify: bool = True) -> _Tasks:
+    """Record the invalid and the up-to-date designs (in grid order, as they are checked);
+    return the tasks of the rest."""
+    to_check = (d.id for d in designs if d.spec is not None and not force)
     checked = _check_all(root, to_check, parts, formats, preview, simulate, verify)
-    tasks = []
+    pending = next(checked, None)
+    build = []
     for d in designs:
         if d.spec is None:
             record(failed_row({"id": d.id, "point": d.point}, d.error or "invalid spec"))
-        elif d.id in checked:
-            record(dict(checked[d.id], status=STATUS_SKIPPED))
+            continue
+        row = None
+        if pending is not None and pending[0] == d.id:
+            row = pending[1]
+            pending = next(checked, None)
+        if row is not None:
+            record(dict(row, status=STATUS_SKIPPED))
         else:
-            tasks.append({
-                "id": d.id, "spec": dataclasses.asdict(d.spec), "root": str(root.resolve()),
-                "parts": parts, "formats": list(formats),
-                "builder": builder, "preview": preview, "simulate": simulate,
-                "verify": verify,
-            })
-    return tasks
+            build.append(d)
+    # (the task's keys in the order they always had: id, spec, then these)
+    return _Tasks(build, {"root": str(root.resolve()), "parts": parts,
+                          "formats": list(formats), "builder": builder, "preview": preview,
+                          "simulate": simulate, "verify": verify})
 
 
-def _check_all(root: Path, ids: list[str], parts, formats, preview, simulate=None,
-               verify: bool = False) -> dict[str, dict]:
-    """Up-to-date check of many designs (re-hashing their files) on a few threads: hashlib
-    releases the GIL, so this is I/O-bound, not CSG."""
-    if not ids:
-        return {}
+#: Up-to-date checks under way at once (threads; each reads one design's files).
+CHECK_THREADS = 8
+
+
+def _check_all(root: Path, ids: Iterable[str], parts, formats, preview, simulate=None,
+               verify: bool = False) -> Iterator[tuple[str, dict | None]]:
+    """``(id, stored row or None)`` of each id in turn: the up-to-date check of many designs
+    (re-hashing their files) on a few threads -- hashlib releases the GIL, so this is
+    I/O-bound, not CSG -- with at most ``2 * CHECK_THREADS`` checks submitted ahead."""
+    from collections import deque
     from concurrent.futures import ThreadPoolExecutor
 
-    with ThreadPoolExecutor(max_workers=min(8, len(ids))) as ex:
-        rows = list(ex.map(lambda i: store.check_design(root, i, parts, formats, preview,
-                                                           simulate, verify), ids))
-    return {i: r for i, r in zip(ids, rows) if r is not None}
+    it = iter(ids)
+    first = next(it, None)
+    if first is None:
+        return
+    with ThreadPoolExecutor(max_workers=CHECK_THREADS) as ex:
+        window: deque = deque()
+
+        def submit(did: str) -> None:
+            window.append((did, ex.submit(store.check_design, root, did, parts, formats,
+                                          preview, simulate, verify)))
+        submit(first)
+        for did in it:
+            if len(window) >= 2 * CHECK_THREADS:
+                done, fut = window.popleft()
+                yield done, fut.result()
+            submit(did)
+        while window:
+            done, fut = window.popleft()
+            yield done, fut.result()

@@ -22,7 +22,7 @@ import os
 import shutil
 import uuid
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import moldgen
 from moldgen.errors import MoldgenError
@@ -42,19 +42,32 @@ class CatalogueError(MoldgenError):
     """A catalogue that cannot run at all (bad grid, root busy, no scheduler)."""
 
 
-def write_files(directory: str | os.PathLike, files: Mapping[str, str | bytes]) -> None:
+def write_files(directory: str | os.PathLike,
+                files: Mapping[str, str | bytes | Iterable[str]]) -> None:
     """Write text/bytes files into ``directory`` atomically, together (moldgen.export.Staging:
-    temp files, fsync, rename)."""
+    temp files, fsync, rename). A file may be given as an iterable of text pieces, written
+    as they come (the catalogue's index, row by row)."""
     from moldgen import export
 
     with export.Staging(directory) as st:
         for name, data in files.items():
-            st.add(name, data.encode("utf-8") if isinstance(data, str) else data)
+            if isinstance(data, str):
+                data = data.encode("utf-8")
+            elif not isinstance(data, (bytes, bytearray)):
+                data = (piece.encode("utf-8") for piece in data)
+            st.add(name, data)
         st.commit()
 
 
 def dumps(obj: Any) -> str:
     return json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n"
+
+
+def dumps_line(obj: Any) -> bytes:
+    """``obj`` as one line of compact JSON (newline-terminated bytes): the catalogue's row
+    spool (:class:`moldgen.catalogue.run.RowStore`); read back, it dumps as :func:`dumps` of
+    ``obj`` does."""
+    return (json.dumps(obj, separators=(",", ":"), default=_json_default) + "\n").encode()
 
 
 def _json_default(o: Any) -> Any:
