@@ -412,3 +412,57 @@ def test_every_static_file_ships_in_the_wheel():
         return len(a) == len(b) and all(fnmatch.fnmatch(x, y) for x, y in zip(a, b))
     missing = [f for f in files if not any(shipped(f, g) for g in globs)]
     assert missing == []
+
+
+# --- every served FE computation has a time bound ------------------------------------------------
+def _request_workers() -> list:
+    """Processes forked for served requests and runs: the forkserver's children."""
+    import psutil
+
+    me = psutil.Process()
+    servers = [p for p in me.children() if "forkserver" in " ".join(p.cmdline())]
+    return [c for s in servers for c in s.children(recursive=True)]
+
+
+def test_an_extreme_design_is_answered_within_the_bound(tmp_builds):
+    """R = 1000 mm: its as-built FE takes minutes (`moldgen predict --R 1000` ran > 20 s).
+    Predict and the profile picture answer 422 with one line once the bound is up, the worker
+    killed; a normal design still gets its as-built number well within the bound."""
+    from moldgen.prediction import predict
+
+    deadline = 4.0
+    app = create_app(allowed_hosts=("testserver",), tmp_dir=str(tmp_builds),
+                     fe_deadline_s=deadline)
+    with TestClient(app) as c:
+        for call in (lambda: c.post("/api/predict", json={"R": 1000}),
+                     lambda: c.get("/api/picture/profile", params={"R": "1000"})):
+            t0 = time.monotonic()
+            r = call()
+            took = time.monotonic() - t0
+            assert r.status_code == 422, r.text
+            msg = r.json()["error"]
+            assert f"did not finish within {deadline:g} s" in msg and "moldgen predict" in msg
+            assert "\n" not in msg
+            assert deadline <= took < deadline + 3.0
+            assert _request_workers() == []  # killed and joined, not left running
+        t0 = time.monotonic()
+        r = c.post("/api/predict", json={"theta": -1.5, "rin": 0.5})
+        took = time.monotonic() - t0
+        assert r.status_code == 200 and took < deadline
+        expected = predict(DesignSpec(theta=-1.5, rin=0.5)).as_built.points[0].phi_deg
+        assert r.json()["as_built"]["points"][0]["phi_deg"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_background_run_past_its_bound_is_stopped(monkeypatch):
+    monkeypatch.setattr(jobs_mod, "SIMULATE_DEADLINE_S", 1.0)
+    jobs = jobs_mod.Jobs()
+    try:
+        job = jobs.start("as_built", DesignSpec(R=1000.0))
+        t_end = time.monotonic() + 10
+        while job.state == "running" and time.monotonic() < t_end:
+            time.sleep(0.1)
+        assert job.state == "error" and "stopped after 1 s" in job.error
+        job.process.join(timeout=5)
+        assert not job.process.is_alive()
+    finally:
+        jobs.shutdown()

@@ -17,6 +17,12 @@ base, as ``--template`` is for the CLI):
 
 A :class:`~moldgen.errors.MoldgenError` is HTTP 422 with the CLI's one-line message (``error``)
 and, for a SpecError, the parameter (``param``). Starlette is imported here only.
+
+Every computation that runs the section FE -- predict, the pictures, a build -- runs in a
+worker process with a time bound (:data:`moldgen.serve.jobs.FE_DEADLINE_S`, 10 s;
+``BUILD_DEADLINE_S``, 60 s, for a build): past it the worker is killed and the request is
+answered 422 with one line saying so and naming the CLI command that has no limit; with every
+slot busy for that long, 429. Answers of predict and the pictures are cached per design.
 """
 
 from __future__ import annotations
@@ -24,12 +30,9 @@ from __future__ import annotations
 import asyncio
 import collections
 import contextlib
-import io
 import json
 import re
-import tempfile
 import threading
-import zipfile
 from pathlib import Path
 from typing import Any, Callable
 
@@ -43,7 +46,8 @@ from starlette.staticfiles import StaticFiles
 
 from moldgen.errors import MoldgenError
 from moldgen.serve import inputs, openapi
-from moldgen.serve.jobs import KINDS, Busy, Jobs
+from moldgen.serve.jobs import (BUILD_DEADLINE_S, FE_CONCURRENCY, FE_DEADLINE_S, KINDS, Bounded,
+                                 Busy, Jobs)
 
 STATIC = Path(__file__).resolve().parent / "static"
 #: Largest request body: a spec is well under 2 KiB as JSON.
@@ -51,6 +55,8 @@ MAX_BODY_BYTES = 64 * 1024
 #: Builds at once (the CAD kernel uses the cores itself) and designs whose meshes are kept.
 BUILD_CONCURRENCY = 2
 MESH_CACHE = 8
+#: Designs whose ``/api/predict`` answer is kept (the page asks again as sliders move back).
+PREDICT_CACHE = 64
 #: Host headers answered by default (DNS rebinding: a page elsewhere cannot reach the server
 #: through a name of its own that resolves to 127.0.0.1).
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")
@@ -58,7 +64,6 @@ CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' 
        "connect-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'; "
        "form-action 'none'")
 _JOB_ID = re.compile(r"[0-9a-f]{32}")
-_WRITE_LOCK = threading.Lock()
 
 
 class _Guard:
@@ -143,16 +148,22 @@ class _LRU:
 
 
 def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
-               tmp_dir: str | None = None, jobs: Jobs | None = None) -> "_Guard":
+               tmp_dir: str | None = None, jobs: Jobs | None = None,
+               fe_deadline_s: float = FE_DEADLINE_S,
+               build_deadline_s: float = BUILD_DEADLINE_S) -> "_Guard":
     """The app. ``allowed_hosts``: Host header names answered (None: any, for --host on a
     network interface); ``tmp_dir``: where builds get their per-request directory (default
-    the system's). Returns the ASGI app (its ``jobs``: the background runs)."""
+    the system's); ``fe_deadline_s``, ``build_deadline_s``: the time bounds of a request's
+    section FE (predict, pictures) and of a build (default the constants of
+    :mod:`moldgen.serve.jobs`). Returns the ASGI app (its ``jobs``: the background runs)."""
     import moldgen
 
     jobs = jobs or Jobs()
     builds = threading.BoundedSemaphore(BUILD_CONCURRENCY)
     meshes = _LRU(MESH_CACHE)
     pictures = _LRU(MESH_CACHE)
+    predictions = _LRU(PREDICT_CACHE)
+    bounded = Bounded(FE_CONCURRENCY)
     version = moldgen.__version__
 
     def query_spec(request: Request):
@@ -164,35 +175,20 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
 
     async def predict(request: Request) -> JSONResponse:
         spec, _ = inputs.spec_from_request(await _json_body(request))
-        return JSONResponse(await run_in_threadpool(_predict, spec))
+        return JSONResponse(await run_in_threadpool(predictions.get, spec.digest(version),
+                                                    lambda: _predict(spec)))
+
+    def _predict(spec) -> dict:
+        """``moldgen predict --json``'s object, its as-built FE bounded (FE_DEADLINE_S)."""
+        return bounded.run("the as-built FE of this design", "moldgen.serve.jobs:predict_json",
+                           (spec,), fe_deadline_s)
 
     # --- build, meshes, pictures -----------------------------------------------------------
-    def build_zip(req: inputs.BuildRequest) -> bytes:
-        """``build_design(spec, options, out=fresh dir)`` in two halves: the build in memory
-        (concurrent), then its files written by the same ``write_result`` one request at a time
-        (moldgen.export reads the process umask by setting it, which threads must not
-        interleave); then the directory, zipped, and removed."""
-        from moldgen.build import build_design, write_result
-
-        with builds:
-            result = build_design(req.spec, req.options())
-        with tempfile.TemporaryDirectory(prefix="moldgen-serve-", dir=tmp_dir) as tmp:
-            out = Path(tmp) / req.spec.name
-            with _WRITE_LOCK:
-                write_result(result, out)
-            buf = io.BytesIO()
-            with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
-                for path in sorted(p for p in out.rglob("*") if p.is_file()):
-                    info = zipfile.ZipInfo(f"{req.spec.name}/{path.relative_to(out).as_posix()}",
-                                           date_time=(1980, 1, 1, 0, 0, 0))
-                    info.compress_type = zipfile.ZIP_DEFLATED
-                    info.external_attr = 0o644 << 16
-                    zf.writestr(info, path.read_bytes())
-        return buf.getvalue()
-
     async def build(request: Request) -> Response:
         req = inputs.build_request(await _json_body(request))
-        data = await run_in_threadpool(build_zip, req)
+        data = await run_in_threadpool(
+            bounded.run, "the build", "moldgen.serve.jobs:build_zip", (req, tmp_dir),
+            build_deadline_s, builds, "moldgen build")
         return Response(data, media_type="application/zip", headers={
             "content-disposition": f'attachment; filename="{req.spec.name}.zip"'})
 
@@ -231,9 +227,8 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         spec = query_spec(request)
 
         def make():
-            from moldgen.preview import preview_files
-
-            return list(preview_files(spec).values())
+            return bounded.run("the as-built FE of this design's pictures",
+                               "moldgen.serve.jobs:preview_svgs", (spec,), fe_deadline_s)
         svgs = await run_in_threadpool(pictures.get, spec.digest(version), make)
         return Response(svgs[inputs.PICTURES.index(name)], media_type="image/svg+xml")
 
@@ -346,12 +341,3 @@ def _schema() -> dict:
             "templates": {t: load_toml(str(template_path(t))) for t in TEMPLATES},
             "parts": PART_KEYS, "pictures": list(inputs.PICTURES),
             "simulate": {"kinds": list(KINDS)}}
-
-
-def _predict(spec) -> dict:
-    """What ``moldgen predict --json`` prints: the moulds as built (the section FE, through the
-    simulation cache) and the plate block (moldgen.prediction)."""
-    from moldgen.cli.predict import _json
-    from moldgen.prediction import predict
-
-    return _json(predict(spec))

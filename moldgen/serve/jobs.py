@@ -29,8 +29,39 @@ KEEP = 32
 KINDS = ("as_built", "pressure", "volume")
 #: Element sizes a request may ask for, mm: finer meshes cost minutes (CLI default: 1.0 mm).
 MESH_SIZE_RANGE_MM = (0.5, 5.0)
+#: The longest one served request may compute, s (``moldgen serve``'s time bound; the CLI
+#: has none): the as-built section FE of ``POST /api/predict`` and ``GET /api/picture/...``
+#: (a normal design takes well under a second; extreme ones -- a 1000 mm disc, 0.1 mm
+#: layers -- took minutes) and a whole ``POST /api/build`` (CSG, verdict, files). Each runs
+#: in a worker process that is killed when its time is up; the request is then answered 422
+#: with one line saying so (the CLI command that runs it without a limit).
+FE_DEADLINE_S = 10.0
+BUILD_DEADLINE_S = 60.0
+#: Served FE computations at once (their worker processes); a request that cannot get a slot
+#: within its deadline is answered 429.
+FE_CONCURRENCY = 2
+#: The longest a background run (``POST /api/simulate``) may take, s: a fine sweep takes a
+#: minute; past this the run is stopped and reports the limit as its error.
+SIMULATE_DEADLINE_S = 600.0
+#: What the served-request workers' forkserver imports once (each worker is forked ready).
+PRELOAD = ["moldgen.simulate.run", "moldgen.serve.jobs", "moldgen.prediction", "moldgen.preview",
+           "moldgen.build", "moldgen.cli.predict"]
+
+
 class Busy(MoldgenError):
     """Too many runs at once."""
+
+
+class TooSlow(MoldgenError):
+    """A served computation that did not finish within its time bound (answered 422)."""
+
+
+class _Remote(MoldgenError):
+    """A MoldgenError raised in a worker, with its one line and parameter."""
+
+    def __init__(self, message: str, param: str | None = None):
+        super().__init__(message)
+        self.param = param
 
 
 # --- the as-built verdict -------------------------------------------------------------------
@@ -40,6 +71,48 @@ def as_built(spec, progress: Callable[[float], None] | None = None) -> dict:
     from moldgen.simulate.verdict import as_built as verdict
 
     return verdict(spec, progress=progress).to_dict()
+
+
+# --- what served requests compute (in a Bounded worker) -------------------------------------
+def predict_json(spec) -> dict:
+    """What ``moldgen predict --json`` prints: the moulds as built (the section FE) and the
+    plate block (moldgen.prediction)."""
+    from moldgen.cli.predict import _json
+    from moldgen.prediction import predict
+
+    return _json(predict(spec))
+
+
+def preview_svgs(spec) -> list[bytes]:
+    """The build's ``--preview`` pictures (layout, profile: the as-built FE's dome)."""
+    from moldgen.preview import preview_files
+
+    return list(preview_files(spec).values())
+
+
+def build_zip(req, tmp_dir: str | None) -> bytes:
+    """``build_design(spec, options, out=fresh dir)``: the files ``moldgen build`` writes,
+    zipped (``<name>/...``), the directory removed. (A worker process of its own: the
+    process umask that moldgen.export sets and restores is this build's alone.)"""
+    import io
+    import tempfile
+    import zipfile
+    from pathlib import Path
+
+    from moldgen.build import build_design
+
+    with tempfile.TemporaryDirectory(prefix="moldgen-serve-", dir=tmp_dir) as tmp:
+        out = Path(tmp) / req.spec.name
+        build_design(req.spec, req.options(), out=out)
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+            for path in sorted(p for p in out.rglob("*") if p.is_file()):
+                info = zipfile.ZipInfo(f"{req.spec.name}/{path.relative_to(out).as_posix()}",
+                                       date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, path.read_bytes())
+    return buf.getvalue()
 
 
 # --- the worker process -----------------------------------------------------------------------
@@ -81,8 +154,85 @@ def _context():
     global _CTX
     if _CTX is None:
         _CTX = multiprocessing.get_context("forkserver")
-        _CTX.set_forkserver_preload(["moldgen.simulate.run", "moldgen.serve.jobs"])
+        _CTX.set_forkserver_preload(PRELOAD)
     return _CTX
+
+
+def _stop(proc, grace_s: float = 2.0) -> None:
+    """Join ``proc``; terminate it, then kill it, if it does not exit within ``grace_s``."""
+    proc.join(timeout=grace_s)
+    if proc.is_alive():
+        proc.terminate()
+        proc.join(timeout=grace_s)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+
+
+# --- one request's computation, bounded in time -------------------------------------------
+def _call(target: str, args: tuple, conn) -> None:
+    """In the worker: ``target(*args)`` (``module:function``), sent back as ("done", value),
+    ("refused", message, param) for a MoldgenError or ("error", text) for anything else."""
+    import importlib
+
+    try:
+        mod, _, attr = target.partition(":")
+        value = getattr(importlib.import_module(mod), attr)(*args)
+        conn.send(("done", value))
+    except MoldgenError as exc:
+        conn.send(("refused", str(exc), getattr(exc, "param", None)))
+    except Exception as exc:  # noqa: BLE001 - a bug: a 500 in the server, as in-process
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+class Bounded:
+    """Computations of served requests, each in a worker process with a deadline.
+
+    :meth:`run` waits for a slot (of ``slots``), forks a worker, and waits for its answer
+    until the deadline; then the worker is killed and :class:`TooSlow` raised. The worker is
+    joined on every path (answer, refusal, deadline, an exception here), so no process or
+    thread outlives the request.
+    """
+
+    def __init__(self, slots: int = FE_CONCURRENCY):
+        self.slots = threading.BoundedSemaphore(slots)
+
+    def run(self, what: str, target: str, args: tuple, deadline_s: float,
+            slots: threading.Semaphore | None = None, cli: str = "moldgen predict"):
+        slots = slots or self.slots
+        end = time.monotonic() + deadline_s
+        if not slots.acquire(timeout=deadline_s):
+            raise Busy(f"{what}: the server's computations are all busy (for {deadline_s:g} s); "
+                       "try again")
+        try:
+            parent, child = _context().Pipe(duplex=False)
+            proc = _context().Process(target=_call, args=(target, args, child), daemon=True)
+            try:
+                proc.start()
+                child.close()
+                if not parent.poll(max(0.0, end - time.monotonic())):
+                    proc.kill()
+                    raise TooSlow(f"{what} did not finish within {deadline_s:g} s (moldgen "
+                                  f"serve's limit); `{cli}` computes it without one")
+                try:
+                    answer = parent.recv()
+                except (EOFError, OSError):
+                    proc.join(timeout=5)
+                    raise RuntimeError(f"{what}: the worker stopped (exit code "
+                                       f"{proc.exitcode})") from None
+            finally:
+                parent.close()
+                if proc.pid is not None:
+                    _stop(proc)
+        finally:
+            slots.release()
+        if answer[0] == "done":
+            return answer[1]
+        if answer[0] == "refused":
+            raise _Remote(answer[1], answer[2])
+        raise RuntimeError(f"{what}: {answer[1]}")
 
 
 # --- jobs -------------------------------------------------------------------------------------
@@ -152,8 +302,19 @@ class Jobs:
     def _follow(self, job: Job, conn) -> None:
         """Read the worker's messages until it is done, fails, dies or is cancelled."""
         try:
+            end = job.started + SIMULATE_DEADLINE_S
             while True:
                 try:
+                    if not conn.poll(max(0.0, end - time.monotonic())):
+                        with self._lock:
+                            if job.state == "running":
+                                job.state = "error"
+                                job.error = (f"simulate: stopped after {SIMULATE_DEADLINE_S:g} s "
+                                             "(moldgen serve's limit); `moldgen simulate` "
+                                             "runs it without one")
+                                job.finished = time.monotonic()
+                        job.process.kill()
+                        break
                     kind, value = conn.recv()
                 except (EOFError, OSError):
                     break

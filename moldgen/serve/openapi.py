@@ -89,7 +89,8 @@ def _query() -> list[dict]:
 
 def _responses(ok: str, media: str, schema: dict | None = None) -> dict:
     return {ok: {"description": "success", "content": {media: {"schema": schema or {}}}},
-            "4XX": {"description": "the request is refused: the CLI's one-line message",
+            "4XX": {"description": "the request is refused (422 also when its computation "
+                                   "passed the server's time bound): the CLI's one-line message",
                     "content": {"application/json": {"schema": ERROR}}}}
 
 
