@@ -7,7 +7,7 @@ For swimmer, adhesion and gripper (all their default parts) and chord tolerances
 
 * CSG time -- the part builders (``moldgen.geometry``: moulds, assistor, fins);
 * export + check time -- what ``moldgen build`` does after the CSG: float32 mesh, every mesh
-  check, binary STL bytes, STL re-read and checks (``moldgen.build._finish``), 3MF write and
+  check, binary STL bytes, STL re-read and checks (``moldgen._buildparts.finish``), 3MF write and
   re-read (both: minimum of 5 rounds, each round running every template and tolerance once);
 * triangles (all parts, one of each) and file size (STLs + 3MF);
 * errors against the exact geometry: cast volume of each mould against the analytic
@@ -71,7 +71,7 @@ def build_parts(spec, lay, parts):
 
 
 def export_and_check(built):
-    from moldgen import build as B
+    from moldgen._buildparts import finish
     from moldgen.files import export
 
     from moldgen.geometry import fins
@@ -80,7 +80,7 @@ def export_and_check(built):
     for p, (_, solid, _) in built.items():
         # genus: the top mould's pin bore through its wall, the fins' keying holes
         genus = {"top": 1, "fins": len(fins.key_holes(SPECS[-1]))}.get(p, 0) if SPECS else 0
-        res, files = B._finish(solid, p, time.perf_counter(), genus=genus)
+        res, files = finish(solid, p, time.perf_counter(), genus=genus)
         fin[p] = {"vertices": res.vertices, "faces": res.faces, "stats": res.stats, **files}
     data = export.threemf_bytes([(built[p][0], f["vertices"], f["faces"], (0.0, 0.0))
                                  for p, f in fin.items()])

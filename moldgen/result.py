@@ -3,17 +3,24 @@
 Frozen dataclasses from the spec to the files; the JSON report is made only at the edge,
 :meth:`BuildResult.to_dict` (``report.json`` is exactly that dict). Nothing heavy is imported
 here: a part's meshes are numpy arrays, but this module does not need numpy to describe them.
+
+The inputs as the build takes them (:func:`as_spec`, :func:`as_options`), and a stored build read
+back: :func:`read_report`, :func:`manifest_intact`, and :func:`up_to_date`, the test that lets
+``moldgen.build`` return a stored build instead of building it again.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping
 
 import moldgen
 from moldgen.files.parts import FORMATS, PART_KEYS, normalize_formats, normalize_parts
+from moldgen.spec.designspec import FIELD_NAMES, DesignSpec
 
 REPORT_NAME = "report.json"
 
@@ -198,3 +205,68 @@ def _plain(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
     return value
+
+
+# --- inputs -------------------------------------------------------------------------------
+def as_spec(spec: DesignSpec | Mapping[str, Any]) -> DesignSpec:
+    """A DesignSpec from a spec or a mapping (e.g. ``spec.to_dict()`` sent to a worker)."""
+    if isinstance(spec, DesignSpec):
+        return spec
+    data = {k: v for k, v in dict(spec).items() if k in FIELD_NAMES}
+    return DesignSpec(**data)
+
+
+def as_options(options: BuildOptions | None = None, **fields: Any) -> BuildOptions:
+    """BuildOptions from options and/or keyword fields (``parts="top,bottom"``, ``plate=True``);
+    parts and formats may be lists or comma-separated strings."""
+    options = options or BuildOptions()
+    for key in ("parts", "formats"):
+        value = fields.get(key)
+        if value is not None and not isinstance(value, str):
+            fields[key] = tuple(value)
+        elif isinstance(value, str):
+            fields[key] = tuple(value.split(","))
+    unknown = set(fields) - {f.name for f in dataclasses.fields(BuildOptions)}
+    if unknown:
+        raise TypeError(f"unknown build option(s): {', '.join(sorted(unknown))}")
+    return dataclasses.replace(options, **fields)
+
+
+# --- up to date -----------------------------------------------------------------------------
+def read_report(out_dir: str | os.PathLike) -> dict | None:
+    """The report in ``out_dir`` as a dict, or None if there is none readable."""
+    from moldgen.files import export
+
+    path = Path(out_dir) / REPORT_NAME
+    if not path.is_file():
+        return None
+    try:
+        rep = export.read_json(path)
+    except (OSError, ValueError):
+        return None
+    return rep if isinstance(rep, dict) else None
+
+
+def manifest_intact(out_dir: str | os.PathLike, report: Mapping[str, Any] | None) -> bool:
+    """Every file the report's manifest (``files``: name -> sha256) lists has that sha256."""
+    from moldgen.files import export
+
+    return bool(report) and export.files_intact(Path(out_dir), report.get("files"))
+
+
+def up_to_date(out_dir: str | os.PathLike, spec: DesignSpec | Mapping[str, Any],
+               options: BuildOptions | None = None) -> BuildResult | None:
+    """The stored build in ``out_dir`` if it was made from this spec (digest and name: the name
+    names the files) and these options (parts, formats, extras), and every file of its manifest
+    still has its sha256; else None. Reads only ``report.json`` and hashes the files."""
+    spec = as_spec(spec)
+    opts = (options or BuildOptions()).resolved(spec)
+    rep = read_report(out_dir)
+    if rep is None or rep.get("spec_digest") != spec.digest(moldgen.__version__):
+        return None
+    if rep.get("name") != spec.name or rep.get("options") != opts.to_dict():
+        return None
+    if not manifest_intact(out_dir, rep):
+        return None
+    return BuildResult(spec=spec, options=opts, manifest=dict(rep["files"]),
+                       warnings=tuple(rep.get("warnings") or ()), up_to_date=True, stored=rep)

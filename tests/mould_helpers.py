@@ -22,7 +22,7 @@ def template_spec(name: str, **overrides) -> DesignSpec:
 @st.composite
 def valid_specs(draw) -> DesignSpec:
     """Specs the layout accepts: wide ranges of size, annulus, tilt, channel and port."""
-    from moldgen.build import preflight
+    from moldgen.fabrication.printprep import preflight
     from moldgen.geometry.layout import layout_from_spec
 
     R = draw(st.floats(10.0, 100.0))

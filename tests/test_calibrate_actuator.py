@@ -10,7 +10,8 @@ import tomllib
 import pytest
 from click.testing import CliRunner
 
-from moldgen.calibrate.actuator import calibrate_actuator, data_warnings, read_csv
+from moldgen.calibrate.actuator import calibrate_actuator
+from moldgen.calibrate.actuator_data import data_warnings, read_csv
 from moldgen.cli.calibrate_actuator import actuator
 from moldgen.simulate.material import DEFAULT_MATERIAL, load_material
 from moldgen.errors import SpecError

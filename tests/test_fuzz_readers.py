@@ -374,7 +374,7 @@ actuator_cols = ("input_volume_ml", "pressure_kpa", "phi_deg", "dome_height_mm")
 @given(data=csv_bytes(actuator_cols),
        design=st.sampled_from(["good", "missing", "garbage", "spec-bad"]))
 def test_calibrate_actuator_takes_any_csv(data, design, design_report):
-    from moldgen.calibrate import actuator as ca
+    from moldgen.calibrate import actuator_data as ca
 
     try:  # a CSV the reader accepts starts FE fits (minutes): only the refusals are fuzzed
         ca.read_csv(_tmp_write(data))

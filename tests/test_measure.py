@@ -207,7 +207,7 @@ def test_bad_inputs_one_line_nothing_written(photos, tmp_path):
 
 
 def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
-    from moldgen.calibrate.actuator import read_csv
+    from moldgen.calibrate.actuator_data import read_csv
 
     d, truths, _ = photos
     out = tmp_path / "o" / "measured.csv"
@@ -228,7 +228,7 @@ def test_csv_is_what_calibrate_actuator_reads(photos, tmp_path):
 def test_volume_conditions_and_a_light_actuator_on_a_dark_card(photos, tmp_path):
     """photo,input_volume_ml conditions give a volume-controlled CSV; a light actuator on a
     dark card is measured as a dark one on a light card (phi 30 deg within 1.5)."""
-    from moldgen.calibrate.actuator import read_csv
+    from moldgen.calibrate.actuator_data import read_csv
 
     d, truths, _ = photos
     out = tmp_path / "v" / "measured.csv"

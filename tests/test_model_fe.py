@@ -29,7 +29,9 @@ import pytest
 
 pytest.importorskip("skfem")
 
-from moldgen.model import fe  # noqa: E402
+from moldgen.model import fe, fe_axisym, fe_mesh  # noqa: E402
+from moldgen.model.fe_band import (FE_BAND_MAX_H_OVER_R,  # noqa: E402
+                                   FE_BAND_MAX_H_OVER_R_THICK_FILM, fe_band)
 from moldgen.model.api import predict_profile  # noqa: E402
 from moldgen.spec.profiles import profile_for_spec  # noqa: E402
 from moldgen.spec.designspec import DesignSpec as _DesignSpec  # noqa: E402
@@ -41,7 +43,7 @@ DesignSpec = functools.partial(_DesignSpec, strain_limiter="none")
 
 def _mesh(r0, R=38.0, h=1.0, H=10.0, zs=(0.0, 1.0, 5.0, 10.0), brk=(20.3,)):
     edges = [R] if r0 == 0 else [r0, R]
-    return fe.r_lines(r0, R, h, H, edges=edges, breakpoints=brk), fe.z_lines(zs, h)
+    return fe_mesh.r_lines(r0, R, h, H, edges=edges, breakpoints=brk), fe_mesh.z_lines(zs, h)
 
 
 def _two_moduli(r, z):
@@ -58,8 +60,8 @@ def _rel(a, b):
 def test_linear_in_z_eigenstrain_gives_exact_spherical_bending(r0, nu):
     rn, zn = _mesh(r0)
     k, z0, R = 3e-3, 4.0, 38.0
-    sol = fe.solve_axisymmetric(rn, zn, _two_moduli, nu,
-                                lambda r, z: (k * (z - z0), k * (z - z0), np.zeros_like(r)))
+    sol = fe_axisym.solve_axisymmetric(rn, zn, _two_moduli, nu,
+                                       lambda r, z: (k * (z - z0), k * (z - z0), np.zeros_like(r)))
     r, z = sol.loc
     uz_exact = -0.5 * k * (r ** 2 - R ** 2)          # u_z = 0 at the fixed node (R, 0)
     scale = 0.5 * k * R ** 2
@@ -77,8 +79,8 @@ def test_linear_in_z_eigenstrain_gives_exact_spherical_bending(r0, nu):
 def test_uniform_isotropic_eigenstrain_is_stress_free_expansion():
     rn, zn = _mesh(0.0)
     e = 0.02
-    sol = fe.solve_axisymmetric(rn, zn, _two_moduli, 0.49,
-                                lambda r, z: (np.full_like(r, e),) * 3)
+    sol = fe_axisym.solve_axisymmetric(rn, zn, _two_moduli, 0.49,
+                                       lambda r, z: (np.full_like(r, e),) * 3)
     r, z = sol.loc
     assert np.max(np.abs(sol.u_r - e * r)) < 1e-10 * e * 38.0
     assert np.max(np.abs(sol.u_z - e * z)) < 1e-10 * e * 38.0
@@ -95,13 +97,13 @@ def test_line_functionals_on_a_quadratic():
 
 
 def test_mesh_lines():
-    r = fe.r_lines(0.0, 38.0, 1.0, 10.0, edges=[38.0], breakpoints=[0.85 * 38.0])
+    r = fe_mesh.r_lines(0.0, 38.0, 1.0, 10.0, edges=[38.0], breakpoints=[0.85 * 38.0])
     assert r[0] == 0.0 and r[-1] == 38.0 and np.all(np.diff(r) > 0)
     assert 0.85 * 38.0 in r
     dr = np.diff(r)
     assert dr[-1] == pytest.approx(1.0, rel=0.1)       # h at the free edge
     assert dr[0] <= 4.0 + 1e-9                          # at most FE_ASPECT h in the interior
-    z = fe.z_lines([0.0, 1.0, 5.0, 10.0], 0.5)   # >= FE_MIN_ROWS = 4 rows in the 1 mm film
+    z = fe_mesh.z_lines([0.0, 1.0, 5.0, 10.0], 0.5)   # >= FE_MIN_ROWS = 4 rows in the 1 mm film
     assert np.allclose(z, np.concatenate((np.linspace(0, 1, 5), np.linspace(1, 5, 9)[1:],
                                           np.linspace(5, 10, 11)[1:])))
 
@@ -245,7 +247,7 @@ def test_annulus_runs_and_is_close_to_composite():
 # --- import hygiene and the missing-dependency error -----------------------------------------
 def test_missing_scikit_fem_is_one_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "skfem", None)     # import skfem -> ImportError
-    with pytest.raises(fe.FEUnavailableError) as exc:
+    with pytest.raises(fe_axisym.FEUnavailableError) as exc:
         fe.solve_fe(SWIMMER, profile_for_spec(SWIMMER))
     msg = str(exc.value)
     assert "scikit-fem" in msg and "pip install" in msg and "\n" not in msg
@@ -273,13 +275,13 @@ def _worst(spec):
 
 
 def test_fe_band_classifies_designs():
-    assert fe.fe_band(SWIMMER) == fe.FE_BAND_MAX_H_OVER_R["edge_free_disk"]
-    assert fe.fe_band(DesignSpec(profile="uniform")) == fe.FE_BAND_MAX_H_OVER_R["edge_loaded_disk"]
-    assert (fe.fe_band(DesignSpec(rin=0.5))
-            == fe.FE_BAND_MAX_H_OVER_R["edge_free_annulus"])
-    assert (fe.fe_band(DesignSpec(R=28.0, h_f=3.0, theta=3.0))
-            == fe.FE_BAND_MAX_H_OVER_R_THICK_FILM["edge_free_disk"])
-    assert fe.fe_band(DesignSpec(profile="paper-s1", theta=-1.5)) == fe.fe_band(SWIMMER)
+    assert fe_band(SWIMMER) == FE_BAND_MAX_H_OVER_R["edge_free_disk"]
+    assert fe_band(DesignSpec(profile="uniform")) == FE_BAND_MAX_H_OVER_R["edge_loaded_disk"]
+    assert (fe_band(DesignSpec(rin=0.5))
+            == FE_BAND_MAX_H_OVER_R["edge_free_annulus"])
+    assert (fe_band(DesignSpec(R=28.0, h_f=3.0, theta=3.0))
+            == FE_BAND_MAX_H_OVER_R_THICK_FILM["edge_free_disk"])
+    assert fe_band(DesignSpec(profile="paper-s1", theta=-1.5)) == fe_band(SWIMMER)
 
 
 @pytest.mark.parametrize("kw, inside", [
@@ -294,7 +296,7 @@ def test_fe_band_thresholds_against_the_fe(kw, inside):
     # outside a little beyond it
     scale = kw.pop("scale", 1.0)
     s = DesignSpec(**kw)
-    x = fe.fe_band(s) * scale
+    x = fe_band(s) * scale
     s = replace(s, R=(s.h_s + s.h_f) / x)
     assert (_worst(s) <= 0.05) is inside
 
@@ -306,8 +308,8 @@ def _displacement_q1_height(spec, prof, h):
                        asm, condense, solve)
 
     R, H = spec.R, spec.h_s + spec.h_f
-    rn = fe.r_lines(0.0, R, h, H, edges=[R], breakpoints=[prof.peak_r_over_R * R])
-    zn = fe.z_lines([0.0, spec.h_f, H], h)
+    rn = fe_mesh.r_lines(0.0, R, h, H, edges=[R], breakpoints=[prof.peak_r_over_R * R])
+    zn = fe_mesh.z_lines([0.0, spec.h_f, H], h)
     ub = Basis(MeshQuad.init_tensor(rn, zn), ElementVector(ElementQuad1()), intorder=4)
     nu = spec.nu
     mu, lam = 1.0 / (2 * (1 + nu)), nu / ((1 + nu) * (1 - 2 * nu))
@@ -353,8 +355,8 @@ def test_oversized_mesh_is_refused_before_solving():
 
 def test_dof_estimate_matches_the_solver():
     r = fe.solve_fe(SWIMMER, profile_for_spec(SWIMMER), mesh_size=2.0)
-    rn = fe.r_lines(0.0, 38.0, 2.0, 10.0, edges=[38.0], breakpoints=[0.85 * 38.0])
-    zs = fe.z_lines([0.0, 1.0, 5.0, 10.0], 2.0)
+    rn = fe_mesh.r_lines(0.0, 38.0, 2.0, 10.0, edges=[38.0], breakpoints=[0.85 * 38.0])
+    zs = fe_mesh.z_lines([0.0, 1.0, 5.0, 10.0], 2.0)
     assert r.dofs == 2 * (2 * len(rn) - 1) * (2 * len(zs) - 1) + len(rn) * len(zs)
 
 

@@ -15,8 +15,9 @@ from click.testing import CliRunner
 
 from moldgen.cli import main
 from moldgen.design.inverse import UnreachableTarget
-from moldgen.design.simdesign import (FINE_TOL_DEG, SIM_THETA_RANGE_DEG, find_design_by_simulation,
-                               parse_free)
+from moldgen.design.simdesign import find_design_by_simulation
+from moldgen.design.simparams import SIM_THETA_RANGE_DEG, parse_free
+from moldgen.design.simsearch import FINE_TOL_DEG
 from moldgen.simulate import run
 from moldgen.spec.designspec import DesignSpec, load_template
 

@@ -220,7 +220,8 @@ MARGIN_STEP_MM = 0.5
 def fit_rules(kw: dict) -> dict:
     """Fit a drawn design to the port rules the closed-form budget above only approximates,
     asking the validator itself (one source of truth: ``layout_from_spec`` for the riser and
-    port clearances, ``moulds.mould_extent`` -- what ``build.preflight`` checks -- for the bed):
+    port clearances, ``moulds.mould_extent`` -- what ``printprep.preflight`` checks -- for the
+    bed):
 
     * the riser or the port crowds the rim or the previous turn (--margin-out): move inner
       margin to the outer one, MARGIN_STEP_MM at a time, the radial span unchanged;

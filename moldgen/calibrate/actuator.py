@@ -2,11 +2,6 @@
 the chosen material) -- and the sheet's stiffness where the data carry it -- to an actuator's
 measured inflation curve, with the section FE of that design as built.
 
-Data (CSV, a header row): ``input_volume_ml`` and/or ``pressure_kpa``, optionally ``phi_deg``
-and ``dome_height_mm``. With a volume column the FE is volume-controlled (the syringe) and
-compared on every other column; with pressure only, it is pressure-controlled and compared on
-``phi_deg`` / ``dome_height_mm`` (at least one is then needed).
-
 Fit: Gauss-Newton in the logarithm of each constant (positive by construction), Jacobian by
 forward differences of the FE (:data:`FD_STEP`), residuals of each column divided by that
 column's largest measured magnitude (so kPa, degrees and mm weigh alike). 95 % intervals from
@@ -15,27 +10,25 @@ n - p degrees of freedom (a linearised interval, exact only where the model is l
 constants over the interval). A constant whose Jacobian column is below
 :data:`MIN_RELATIVE_SENSITIVITY` of the material scale's is not constrained by the data: it is
 left at its value and the result says so.
+
+The measured data are read and checked by :mod:`.actuator_data`; the fit's files (material.toml,
+the picture) are made by :mod:`.actuator_files`.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from moldgen import constants as C
+from moldgen.calibrate.actuator_data import COLUMNS, OBSERVABLES, ActuatorData, data_warnings
 from moldgen.errors import SpecError
 
-COLUMNS = ("input_volume_ml", "pressure_kpa", "phi_deg", "dome_height_mm")
-OBSERVABLES = ("pressure_kpa", "phi_deg", "dome_height_mm")
-#: Fewest data rows: one constant (or two) and an error estimate need n - p >= 2.
-MIN_POINTS = 3
 #: Forward-difference step in the log of a constant (2 %: far above the FE's Newton tolerance,
 #: 1e-8 relative, so the difference is not noise).
 FD_STEP = 0.02
@@ -45,136 +38,8 @@ STEP_TOL = 1e-4
 #: A constant whose Jacobian column norm is below this fraction of the material scale's is not
 #: determined by the data.
 MIN_RELATIVE_SENSITIVITY = 1e-3
-#: Plausible ranges of the measured columns; outside, a units warning (an actuator of this
-#: kind works at 0-60 kPa (Tang & Yin drive theirs at 30-40 kPa) with at most ~100 mL of air;
-#: a rim angle past 180 deg is impossible, one below 1.6 (rad) everywhere may be radians).
-PRESSURE_PLAUSIBLE_KPA = (0.0, 200.0)
-VOLUME_PLAUSIBLE_ML = (0.0, 500.0)
 #: Simulated-curve points drawn in the picture.
 CURVE_POINTS = 12
-
-
-@dataclass(frozen=True)
-class ActuatorData:
-    """Measured rows, sorted by the control column (columns absent are None)."""
-
-    columns: tuple[str, ...]
-    input_volume_ml: tuple[float, ...] | None
-    pressure_kpa: tuple[float, ...] | None
-    phi_deg: tuple[float, ...] | None
-    dome_height_mm: tuple[float, ...] | None
-    source: str = ""
-
-    @property
-    def control(self) -> str:
-        return "volume" if self.input_volume_ml is not None else "pressure"
-
-    @property
-    def loads(self) -> tuple[float, ...]:
-        return self.input_volume_ml if self.control == "volume" else self.pressure_kpa
-
-    @property
-    def observed(self) -> tuple[str, ...]:
-        return tuple(c for c in OBSERVABLES if getattr(self, c) is not None
-                     and not (self.control == "pressure" and c == "pressure_kpa"))
-
-    def __len__(self) -> int:
-        return len(self.loads)
-
-
-def read_csv(path: str | Path) -> ActuatorData:
-    """Read and check an actuator CSV (one line per problem: SpecError naming the file)."""
-    label = f"actuator data {path}"
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:  # csv.Error: a field over 128 KiB
-        raise SpecError(label, "", "a readable UTF-8 CSV file", str(exc)) from None
-    rows = [r for r in rows if any(c.strip() for c in r)]
-    if not rows:
-        raise SpecError(label, "empty", "a header row and data rows")
-    header = [h.strip().lower() for h in rows[0]]
-    unknown = [h for h in header if h not in COLUMNS]
-    if unknown:
-        raise SpecError(label, ",".join(unknown), "columns among " + ", ".join(COLUMNS))
-    if "input_volume_ml" not in header and "pressure_kpa" not in header:
-        raise SpecError(label, ",".join(header), "an input_volume_ml or pressure_kpa column")
-    if "input_volume_ml" not in header and not ({"phi_deg", "dome_height_mm"} & set(header)):
-        raise SpecError(label, ",".join(header), "phi_deg or dome_height_mm beside "
-                        "pressure_kpa (pressure alone says nothing about the material)")
-    if set(header) <= {"input_volume_ml"}:
-        raise SpecError(label, ",".join(header), "a measured column beside input_volume_ml "
-                        "(pressure_kpa, phi_deg or dome_height_mm)")
-    data: dict[str, list[float]] = {h: [] for h in header}
-    for i, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise SpecError(f"{label} line {i}", ",".join(row), f"{len(header)} values")
-        for h, cell in zip(header, row):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise SpecError(f"{label} line {i} column {h}", cell.strip(),
-                                "a number") from None
-            if not math.isfinite(v):
-                raise SpecError(f"{label} line {i} column {h}", cell.strip(),
-                                "a finite number")
-            if h in ("input_volume_ml", "pressure_kpa") and v < 0:
-                raise SpecError(f"{label} line {i} column {h}", cell.strip(), ">= 0")
-            data[h].append(v)
-    n = len(rows) - 1
-    if n < MIN_POINTS:
-        raise SpecError(label, f"{n} rows", f"at least {MIN_POINTS} data rows (too few points "
-                        "to fit a constant and estimate its interval)")
-    control = "input_volume_ml" if "input_volume_ml" in data else "pressure_kpa"
-    order = np.argsort(data[control], kind="stable")
-    loads = [data[control][i] for i in order]
-    if any(b <= a for a, b in zip(loads, loads[1:])):
-        raise SpecError(f"{label} column {control}", "repeated values",
-                        "distinct values (one row per load)")
-    if loads[-1] <= 0:
-        raise SpecError(f"{label} column {control}", "all zero", "some positive load")
-    cols = {h: tuple(data[h][i] for i in order) for h in header}
-    return ActuatorData(columns=tuple(header), input_volume_ml=cols.get("input_volume_ml"),
-                        pressure_kpa=cols.get("pressure_kpa"), phi_deg=cols.get("phi_deg"),
-                        dome_height_mm=cols.get("dome_height_mm"), source=str(path))
-
-
-def data_warnings(data: ActuatorData) -> list[str]:
-    """The honest limits of the data, one line each."""
-    out = []
-    if data.pressure_kpa is not None:
-        p = max(data.pressure_kpa)
-        lo, hi = PRESSURE_PLAUSIBLE_KPA
-        if p > hi:
-            out.append(f"pressure_kpa up to {p:g}: units look wrong (Pa or mbar given as kPa?)")
-        elif 0 < p < 0.2 and data.control == "volume":
-            out.append(f"pressure_kpa at most {p:g}: units look wrong (bar or MPa given as "
-                       "kPa?)")
-    if data.input_volume_ml is not None and max(data.input_volume_ml) > VOLUME_PLAUSIBLE_ML[1]:
-        out.append(f"input_volume_ml up to {max(data.input_volume_ml):g}: units look wrong "
-                   "(uL or mm^3 given as mL?)")
-    if data.phi_deg is not None:
-        a = max(abs(v) for v in data.phi_deg)
-        if a > 180:
-            out.append(f"|phi_deg| up to {a:g}: not an angle in degrees")
-        elif 0 < a < 1.6 and len(data) >= MIN_POINTS:
-            out.append(f"|phi_deg| at most {a:g}: radians given as degrees?")
-    if data.control == "volume" and data.pressure_kpa is not None:
-        p = np.asarray(data.pressure_kpa)
-        dp = np.diff(p)
-        k = int(np.argmax(p))
-        if np.any(dp[:k] < 0) or np.any(dp[k:] > 0):
-            out.append("pressure_kpa is not monotone in input_volume_ml (rises and falls "
-                       "more than once): a leak or a reading error? the fit uses it as given")
-    if data.control == "pressure":
-        for c in ("phi_deg", "dome_height_mm"):
-            v = getattr(data, c)
-            if v is not None:
-                d = np.sign(np.diff(v))
-                d = d[d != 0]
-                if d.size and np.any(d != d[0]):
-                    out.append(f"{c} is not monotone in pressure_kpa")
-    return out
 
 
 @dataclass(frozen=True)
@@ -224,21 +89,6 @@ class ActuatorFit:
                 "mesh_mm": self.mesh_mm, "curves": self.curves,
                 "warnings": list(self.warnings), "notes": list(self.notes),
                 "elapsed_s": self.elapsed_s, "spec": self.spec.to_dict()}
-
-
-def spec_from_report(path: str | Path):
-    """The design of a build's report.json (its ``spec``)."""
-    import json
-
-    from moldgen.spec.designspec import FIELD_NAMES, spec_from_mapping
-
-    try:
-        rep = json.loads(Path(path).read_text())
-        spec = rep["spec"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise SpecError("--design", str(path), "a build's report.json (with its 'spec')",
-                        str(exc)) from None
-    return spec_from_mapping({k: v for k, v in spec.items() if k in FIELD_NAMES})
 
 
 class _Model:
@@ -447,78 +297,3 @@ def _curves(model: _Model, q: np.ndarray, data: ActuatorData) -> dict:
     out = {c: [getattr(s, c) for s in sim.steps] for c in COLUMNS}
     out["stopped"] = sim.stopped
     return out
-
-
-# --- outputs ----------------------------------------------------------------------------------
-def material_toml(fit: ActuatorFit) -> str:
-    """``material.toml`` in the format :func:`moldgen.simulate.material.load_material` reads
-    (``--material FILE``), the fit in its [fit] table (not read back)."""
-    from moldgen.simulate.material import to_toml
-
-    sc = fit.constant("scale")
-    mu = fit.constant("mu0_kpa")
-    extra = {"written_by": "moldgen calibrate actuator",
-             "base_material": fit.base_material.name, "scale": sc.value,
-             "scale_95_low": sc.low, "scale_95_high": sc.high, "mu0_kpa": mu.value,
-             "mu0_kpa_95_low": mu.low, "mu0_kpa_95_high": mu.high, "design": fit.spec.name,
-             "data": fit.data.source, "points": int(fit.points), "mesh_mm": fit.mesh_mm}
-    for c in fit.constants:
-        if c.name == "sheet":
-            extra["sheet_stiffness_n_per_mm"] = c.value
-            extra["sheet_stiffness_fitted"] = "yes" if c.fitted else "no"
-    return to_toml(fit.material, extra)
-
-
-def svg(fit: ActuatorFit) -> str:
-    """Measured (dots) against simulated (line) curves, one panel per observed column."""
-    data = fit.data
-    xkey = "input_volume_ml" if data.control == "volume" else "pressure_kpa"
-    xlabel = "input volume, mL" if xkey == "input_volume_ml" else "pressure, kPa"
-    labels = {"pressure_kpa": "pressure, kPa", "phi_deg": "rim angle phi, deg",
-              "dome_height_mm": "dome height, mm"}
-    panels = list(data.observed)
-    W, H, M = 360, 260, 52
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W * len(panels)}" height="{H}" '
-           'font-family="sans-serif" font-size="11">']
-    for k, c in enumerate(panels):
-        ox = k * W
-        xs_m, ys_m = np.asarray(data.loads), np.asarray(getattr(data, c))
-        xs_s, ys_s = np.asarray(fit.curves[xkey]), np.asarray(fit.curves[c])
-        allx = np.concatenate([xs_m, xs_s, [0.0]])
-        ally = np.concatenate([ys_m, ys_s, [0.0]])
-        x0, x1 = _nice(allx.min(), allx.max())
-        y0, y1 = _nice(ally.min(), ally.max())
-
-        def X(v):
-            return ox + M + (v - x0) / (x1 - x0) * (W - 1.5 * M)
-
-        def Y(v):
-            return H - M + (v - y0) / (y1 - y0) * -(H - 1.6 * M)
-        out.append(f'<rect x="{X(x0):.1f}" y="{Y(y1):.1f}" width="{X(x1) - X(x0):.1f}" '
-                   f'height="{Y(y0) - Y(y1):.1f}" fill="none" stroke="#444"/>')
-        for v in np.linspace(x0, x1, 5):
-            out.append(f'<line x1="{X(v):.1f}" y1="{Y(y0):.1f}" x2="{X(v):.1f}" '
-                       f'y2="{Y(y0) + 4:.1f}" stroke="#444"/><text x="{X(v):.1f}" '
-                       f'y="{Y(y0) + 16:.1f}" text-anchor="middle">{v:.3g}</text>')
-        for v in np.linspace(y0, y1, 5):
-            out.append(f'<line x1="{X(x0) - 4:.1f}" y1="{Y(v):.1f}" x2="{X(x0):.1f}" '
-                       f'y2="{Y(v):.1f}" stroke="#444"/><text x="{X(x0) - 6:.1f}" '
-                       f'y="{Y(v) + 4:.1f}" text-anchor="end">{v:.3g}</text>')
-        out.append(f'<text x="{(X(x0) + X(x1)) / 2:.1f}" y="{H - 12}" '
-                   f'text-anchor="middle">{xlabel}</text>')
-        out.append(f'<text x="{X(x0):.1f}" y="{Y(y1) - 8:.1f}">{labels[c]}</text>')
-        pts = " ".join(f"{X(a):.1f},{Y(b):.1f}" for a, b in zip(xs_s, ys_s))
-        out.append(f'<polyline points="{pts}" fill="none" stroke="#c03" stroke-width="1.5"/>')
-        for a, b in zip(xs_m, ys_m):
-            out.append(f'<circle cx="{X(a):.1f}" cy="{Y(b):.1f}" r="3" fill="#036"/>')
-    out.append(f'<text x="8" y="14">measured (dots) and section FE at the fitted material '
-               f'(line): {fit.material.name}, mu0 = {fit.material.mu0:.4g} kPa</text>')
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
-
-
-def _nice(lo: float, hi: float) -> tuple[float, float]:
-    if hi - lo <= 0:
-        hi = lo + 1.0
-    pad = 0.05 * (hi - lo)
-    return lo - (pad if lo < 0 else 0.0), hi + pad

@@ -150,7 +150,7 @@ def check_design(root: str | os.PathLike, did: str, parts: Sequence[str] | str |
     this design (its spec digest is the id) and every file of the build's manifest (the
     report's ``files``, the same test ``moldgen build`` makes) has its recorded sha256.
     """
-    from moldgen.build import manifest_intact, read_report
+    from moldgen.result import manifest_intact, read_report
     from moldgen.files.parts import PART_KEYS, normalize_formats
 
     d = Path(root) / did

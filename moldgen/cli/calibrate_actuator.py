@@ -35,8 +35,9 @@ def actuator(data_file, design, material, mesh_size, fit_sheet, out, as_json) ->
     FILE.csv columns: input_volume_ml and/or pressure_kpa, optionally phi_deg and
     dome_height_mm.
     """
-    from moldgen.calibrate.actuator import (calibrate_actuator, material_toml, read_csv,
-                                            spec_from_report, svg)
+    from moldgen.calibrate.actuator import calibrate_actuator
+    from moldgen.calibrate.actuator_data import read_csv, spec_from_report
+    from moldgen.calibrate.actuator_files import material_toml, svg
     from moldgen.errors import SpecError
     from moldgen.simulate.material import material as get_material
 

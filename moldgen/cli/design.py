@@ -125,7 +125,8 @@ def _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
                  mesh_size, coarse_mesh_size, envelope, as_json, kwargs):
     """``--by simulate``: the section-FE search; prints the result, returns the spec."""
     from moldgen import constants as C
-    from moldgen.design.simdesign import COARSE_H_MM, find_design_by_simulation, parse_free
+    from moldgen.design.simdesign import COARSE_H_MM, find_design_by_simulation
+    from moldgen.design.simparams import parse_free
     from moldgen.simulate.material import DEFAULT_MATERIAL, material as get_material
 
     if target_volume is not None or target_angle is None:
@@ -153,7 +154,7 @@ def _by_simulate(target_angle, target_volume, free_text, at_volume, at_pressure,
 
 
 def _echo_sim_table(result) -> None:
-    from moldgen.design.simdesign import PARAMETERS
+    from moldgen.design.simparams import PARAMETERS
 
     s = result.spec
     d = result.to_dict()

@@ -53,7 +53,7 @@ def measure(photos, marker_mm, conditions, views, design, material, mesh_size, d
 
     spec = None
     if design:
-        from moldgen.calibrate.actuator import spec_from_report
+        from moldgen.calibrate.actuator_data import spec_from_report
 
         spec = spec_from_report(design)
     if kit:

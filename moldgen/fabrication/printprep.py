@@ -1,5 +1,6 @@
-"""Print preparation inside a build: slicer estimates per part (``--slice``) and one plate of all
-parts (``--plate``), both from the meshes the build holds in memory.
+"""Print preparation inside a build: the parts checked against the printer's build volume before
+any CSG (:func:`preflight`), slicer estimates per part (``--slice``) and one plate of all parts
+(``--plate``), both from the meshes the build holds in memory.
 
 * :func:`slice_parts` slices every part with CuraEngine (moldgen.files.slicer, parts in parallel) and
   returns the parts with their print time, filament length and mass, and the totals (a part
@@ -19,10 +20,43 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from moldgen import constants as C
-from moldgen.errors import MoldgenError, SlicerError
-from moldgen.files.parts import checked_3mf, object_names
+from moldgen.errors import MoldgenError, SlicerError, SpecError
+from moldgen.files.parts import PART_KEYS, checked_3mf, object_names
+from moldgen.spec.designspec import DesignSpec
 
 _SUMMARY_KEYS = ("print_time_s", "print_time_h", "filament_m", "filament_g", "layers")
+
+
+# --- preflight ---------------------------------------------------------------------------------
+def preflight(spec: DesignSpec, parts: tuple[str, ...] | list[str], lay=None) -> None:
+    """Reject, before any CSG, parts that cannot fit the Ultimaker 2+ build volume."""
+    bx, by, bz = C.ULTIMAKER2P_BUILD_MM
+    if "assistor" in parts:
+        from moldgen.geometry.assistor import extent
+
+        ax, ay, az = extent(spec)
+        longest = max(ax, ay)
+        if longest > max(bx, by) or min(ax, ay) > min(bx, by) or az > bz:
+            raise SpecError("--finger-length", spec.finger_length,
+                            f"an assistor that fits the Ultimaker 2+ ({bx:g} x {by:g} x {bz:g} "
+                            f"mm); it would be {longest:.1f} mm long",
+                            "shorten --finger-length (the clip also grows with --hs, --hf)")
+    if "top" not in parts and "bottom" not in parts:
+        return
+    from moldgen.geometry.moulds import mould_extent
+
+    ext = mould_extent(spec, lay)
+    for p in ("top", "bottom"):
+        if p not in parts:
+            continue
+        dx, dy, dz = ext[PART_KEYS[p]]
+        dx = max(dx, dy)  # the port's tab makes the footprint longer one way
+        if dx > min(bx, by) or dz > bz:
+            hint = "lower --R" + (" or --bond-margin" if p == "bottom" and spec.bond_margin else "")
+            raise SpecError("--R", spec.R,
+                            f"a {PART_KEYS[p].replace('_', ' ')} that fits the Ultimaker 2+ "
+                            f"({bx:g} x {by:g} x {bz:g} mm); it would be {dx:.1f} mm across",
+                            hint + " or thin --mould-wall")
 
 
 # --- slicing ------------------------------------------------------------------------------

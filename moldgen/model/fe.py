@@ -47,6 +47,10 @@ the strain-limiting face z = 0 (the cavity's wall). Both faces are in ``faces``.
 
 skfem (scikit-fem, BSD) is imported inside the functions only; ``moldgen predict``'s default
 path never loads this module.
+
+This module is the tier: the design's mesh lines, materials and misfit, the solve, the result.
+The mesh lines are :mod:`.fe_mesh`, the weak forms and the solve :mod:`.fe_axisym`, and where
+the composite plate stays within 5 % of this tier :mod:`.fe_band`.
 """
 
 from __future__ import annotations
@@ -54,11 +58,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
 from moldgen.errors import MoldgenError, SpecError
+from moldgen.model.fe_axisym import solve_axisymmetric
+from moldgen.model.fe_mesh import r_lines, z_lines
 
 #: Default element size as a fraction of the plate thickness H = h_s + h_f (0.5 mm at H = 10 mm),
 #: from the measured convergence against time (benchmarks/model_fe.py, docs/model-fe.md): on
@@ -66,73 +72,17 @@ from moldgen.errors import MoldgenError, SpecError
 #: H/10), face height and volume within ~1e-4, at well under a second per design (H/40 costs
 #: ~5-8x more).
 FE_MESH_SIZE_OVER_H = 0.05
-#: Largest radial element length, in units of the mesh size, far from the free edges: Q2
-#: represents spherical bending exactly, so elongated elements in the plate-like interior cost no
-#: accuracy there, while the edge layer (~H wide) keeps square elements.
-FE_ASPECT = 4.0
-#: Fewest element rows per layer interval (0..h_f, h_f..z_n, z_n..H): the strain-limiting face
-#: sits on the thin bottom layer, whose through-thickness field needs several Q2 rows (measured:
-#: with one row its face height moved by 0.4 % between two meshes on a uniform misfit, with four
-#: by < 1e-4 relative).
-FE_MIN_ROWS = 4
-#: Mesh lines of the thickness (layer interface, neutral axis) closer than this are merged, mm:
-#: a neutral axis that falls within 1 um of the interface needs no sliver row of its own.
-FE_MIN_ROW_MM = 1e-3
-#: Gauss order of the FE quadrature: the integrands are polynomials of degree <= 5 in (r, z) up
-#: to the hoop terms u_r v_r / r, which order 6 integrates to far below the discretisation error.
-FE_INTORDER = 6
 #: Largest FE system solved (unknowns): the direct sparse solve grows faster than linearly --
 #: 92,478 unknowns took 43 s on the shared 2-core machine (docs/model-fe.md, H/80) -- so a
 #: design this far beyond (e.g. R = 1000 mm on a 1 mm plate) stops with a clear message
 #: instead of running for many minutes or exhausting memory.
 FE_MAX_DOFS = 200_000
-#: Where the composite plate stays within 5 % of the FE tier (phi, dome height and cavity volume,
-#: all three): the largest H/R = (h_s + h_f)/R of the measured map in benchmarks/model_fe.py
-#: (docs/model-fe.md; grid H/R = 1/32, 1/16, 1/10, 1/8, 1/6, 1/5, 1/4, 1/3, 1/2; E_f = E_s,
-#: nu = 0.49), below which every grid point is inside. "edge_free": the misfit vanishes at the
-#: free edges (calibrated triangles at theta = -1.5...3, the printed fits); "edge_loaded": it
-#: reaches them (uniform), where the rim-slope edge layer decays only like H/R. Measured at
-#: h_f/h_s = 1/9 (swimmer, gripper layers); the worst profile of each class is used.
-FE_BAND_MAX_H_OVER_R = {
-    "edge_free_disk": 1 / 5,       # calibrated -1.5, 1.5, 3 and paper-s1 -1.5: limit 1/5
-    "edge_free_annulus": 1 / 6,    # calibrated 0 at R_in/R = 0.5: 4.1 % at 1/6, 5.9 % at 1/5
-    "edge_loaded_disk": 1 / 16,    # uniform: 3.4 % at 1/16, 5.6 % at 1/10
-    "edge_loaded_annulus": 1 / 16,  # uniform at R_in/R = 0.5: the same to 0.1 %
-}
-#: The same at h_f/h_s >= 1/3 (the adhesion actuator's layers), where the band is wider
-#: (measured: calibrated -1.5 limit 1/4, calibrated 3 limit 1/3, calibrated 0 at R_in/R = 0.5
-#: limit 1/4, uniform disk limit 1/8). The uniform annulus was not mapped at 1/3: the disk's
-#: value is used, as the two agreed to 0.1 % at 1/9. Films thinner than 1/9 were not mapped.
-FE_BAND_MAX_H_OVER_R_THICK_FILM = {
-    "edge_free_disk": 1 / 4,
-    "edge_free_annulus": 1 / 4,
-    "edge_loaded_disk": 1 / 8,
-    "edge_loaded_annulus": 1 / 8,
-}
-FE_BAND_THICK_FILM_RATIO = 1 / 3
-#: A profile counts as edge-loaded when its misfit at a free edge exceeds this fraction of its
-#: peak: the printed fits end at |eps| < 1e-3 (< 1 % of their peak ~0.2), uniform at 100 %.
-FE_BAND_EDGE_LOADED_FRACTION = 0.1
 
 FACES = ("strain_limiting", "channelled")
 
 
-class FEUnavailableError(MoldgenError):
-    """``--model fe`` without scikit-fem installed."""
-
-
 class FEMeshTooLargeError(MoldgenError):
     """The requested FE mesh would exceed FE_MAX_DOFS unknowns."""
-
-
-def _skfem():
-    try:
-        import skfem
-    except ImportError:
-        raise FEUnavailableError(
-            "--model fe needs scikit-fem, which is not installed: pip install "
-            "'scikit-fem>=12,<13'") from None
-    return skfem
 
 
 @dataclass(frozen=True)
@@ -175,187 +125,10 @@ class FEResult:
         }
 
 
-# --- geometry ---------------------------------------------------------------------------------
 def neutral_axis(h_s: float, h_f: float, E_f: float, E_s: float) -> float:
     """Height of the composite plate's neutral axis above the bottom face, mm (the reference
     surface of moldgen.model.closed_form.curvature_factor_composite)."""
     return (E_f * h_f * 0.5 * h_f + E_s * h_s * (h_f + 0.5 * h_s)) / (E_f * h_f + E_s * h_s)
-
-
-def z_lines(bounds, h: float) -> np.ndarray:
-    """Nodes through the thickness: each interval of the sorted ``bounds`` split uniformly into
-    max(FE_MIN_ROWS, ceil(length / h)) rows (intervals shorter than FE_MIN_ROW_MM are merged
-    away)."""
-    b = np.unique(np.asarray(bounds, dtype=float))
-    keep = [b[0]]
-    for v in b[1:]:
-        if v - keep[-1] > FE_MIN_ROW_MM:
-            keep.append(v)
-    keep[-1] = b[-1]
-    out = [np.array([keep[0]])]
-    for lo, hi in zip(keep[:-1], keep[1:]):
-        n = max(FE_MIN_ROWS, math.ceil((hi - lo) / h - 1e-9))
-        out.append(np.linspace(lo, hi, n + 1)[1:])
-    return np.concatenate(out)
-
-
-def r_lines(r0: float, R: float, h: float, H: float, *, edges, breakpoints=()) -> np.ndarray:
-    """Radial nodes on [r0, R]: spacing h * min(FE_ASPECT, 1 + d/H), d the distance to the
-    nearest free edge in ``edges``; breakpoints become nodes (the nearest node moves there)."""
-    xs = np.linspace(r0, R, 4001)
-    d = np.min(np.abs(xs[:, None] - np.asarray(edges, dtype=float)[None, :]), axis=1)
-    density = 1.0 / (h * np.minimum(FE_ASPECT, 1.0 + d / H))
-    s = np.concatenate(([0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(xs))))
-    n = max(2, math.ceil(s[-1] - 1e-9))
-    r = np.interp(np.linspace(0.0, s[-1], n + 1), s, xs)
-    r[0], r[-1] = r0, R
-    fixed = np.zeros(len(r), bool)
-    fixed[[0, -1]] = True
-    for b in sorted(float(v) for v in breakpoints):
-        if not r0 < b < R:
-            continue
-        i = int(np.argmin(np.abs(r - b)))
-        if abs(r[i] - b) <= 1e-9 * R:  # already a node (to round-off)
-            fixed[i] = True
-        elif not fixed[i]:
-            r[i], fixed[i] = b, True  # b lies between r[i-1] and r[i+1]: order kept
-        else:
-            j = int(np.searchsorted(r, b))
-            r, fixed = np.insert(r, j, b), np.insert(fixed, j, True)
-    return r
-
-
-# --- the axisymmetric solver ------------------------------------------------------------------
-@dataclass(frozen=True)
-class AxiSolution:
-    """Nodal solution on a tensor Q2 mesh: locations and values of every u_r/u_z dof, p."""
-
-    loc: np.ndarray        # (2, n) locations of the scalar Q2 dofs (r, z)
-    u_r: np.ndarray
-    u_z: np.ndarray
-    p: np.ndarray
-    dofs: int
-    elements: int
-
-    def trace(self, z0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(r, u_r, u_z) on the mesh line z = z0, sorted by r: vertices and mid-edge nodes."""
-        on = np.abs(self.loc[1] - z0) <= 1e-9 * max(1.0, abs(z0))
-        if not np.any(on):
-            raise ValueError(f"z = {z0} is not a mesh line")
-        order = np.argsort(self.loc[0, on], kind="stable")
-        return (self.loc[0, on][order], self.u_r[on][order], self.u_z[on][order])
-
-
-Eigen = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
-
-
-def _strain(u, r):
-    """(rr, tt, zz, rz) components of the axisymmetric strain of a vector field."""
-    g = u.grad
-    return g[0][0], u[0] / r, g[1][1], 0.5 * (g[0][1] + g[1][0])
-
-
-def _dev_dot(a, b):
-    """dev(a) : dev(b) of two strains given as (rr, tt, zz, rz)."""
-    ta = (a[0] + a[1] + a[2]) / 3.0
-    tb = (b[0] + b[1] + b[2]) / 3.0
-    return ((a[0] - ta) * (b[0] - tb) + (a[1] - ta) * (b[1] - tb)
-            + (a[2] - ta) * (b[2] - tb) + 2.0 * a[3] * b[3])
-
-
-@dataclass(frozen=True)
-class _WeakForms:
-    """The u/p mixed problem's forms (each weighted by r): a(u, v) = 2 mu dev eps(u) : dev
-    eps(v), b(u, q) = q tr eps(u), c(p, q) = p q / K, and the eigenstrain's loads f_u, f_p."""
-
-    a_uu: Any
-    b_up: Any
-    c_pp: Any
-    f_u: Any
-    f_p: Any
-
-
-def _weak_forms(modulus: Callable, nu: float, eigenstrain: Eigen) -> _WeakForms:
-    from skfem import BilinearForm, LinearForm
-
-    def mu_k(x):
-        E = modulus(x[0], x[1])
-        mu = E / (2.0 * (1.0 + nu))
-        inv_k = 3.0 * (1.0 - 2.0 * nu) / E
-        return mu, inv_k
-
-    def eig(x):
-        err, ett, ezz = eigenstrain(x[0], x[1])
-        return err, ett, ezz, np.zeros_like(err)
-
-    @BilinearForm
-    def a_uu(u, v, w):
-        r = w.x[0]
-        mu, _ = mu_k(w.x)
-        return 2.0 * mu * _dev_dot(_strain(u, r), _strain(v, r)) * r
-
-    @BilinearForm
-    def b_up(u, q, w):
-        r = w.x[0]
-        e = _strain(u, r)
-        return q * (e[0] + e[1] + e[2]) * r
-
-    @BilinearForm
-    def c_pp(p, q, w):
-        _, inv_k = mu_k(w.x)
-        return inv_k * p * q * w.x[0]
-
-    @LinearForm
-    def f_u(v, w):
-        r = w.x[0]
-        mu, _ = mu_k(w.x)
-        return 2.0 * mu * _dev_dot(eig(w.x), _strain(v, r)) * r
-
-    @LinearForm
-    def f_p(q, w):
-        e = eig(w.x)
-        return q * (e[0] + e[1] + e[2]) * w.x[0]
-
-    return _WeakForms(a_uu=a_uu, b_up=b_up, c_pp=c_pp, f_u=f_u, f_p=f_p)
-
-
-def _fixed_dofs(ub, loc: np.ndarray, r_nodes: np.ndarray, z_nodes: np.ndarray) -> np.ndarray:
-    """u_z at the node nearest (r_nodes[-1], z_nodes[0]); u_r on the axis of a disk."""
-    ir, iz = ub.split_indices()
-    fixed = [iz[int(np.argmin((loc[0] - r_nodes[-1]) ** 2 + (loc[1] - z_nodes[0]) ** 2))]]
-    if r_nodes[0] == 0.0:
-        fixed.extend(ir[loc[0] == 0.0])
-    return np.asarray(fixed, dtype=np.int64)
-
-
-def solve_axisymmetric(r_nodes, z_nodes, modulus: Callable, nu: float,
-                       eigenstrain: Eigen) -> AxiSolution:
-    """Linear elasticity on [r_nodes] x [z_nodes] with eigenstrain, traction-free everywhere.
-
-    ``modulus(r, z)`` -> E and ``eigenstrain(r, z)`` -> (eps*_rr, eps*_tt, eps*_zz), both at
-    quadrature points (never on an element boundary, so a layer index by z is unambiguous).
-    u_z = 0 at the node (r_nodes[-1], z_nodes[0]); u_r = 0 on r = 0 if r_nodes[0] == 0.
-    """
-    _skfem()  # a clear error if scikit-fem is missing
-    from skfem import (Basis, ElementQuad1, ElementQuad2, ElementVector, MeshQuad, asm, bmat,
-                       condense, solve)
-
-    r_nodes = np.asarray(r_nodes, float)
-    z_nodes = np.asarray(z_nodes, float)
-    mesh = MeshQuad.init_tensor(r_nodes, z_nodes)
-    ub = Basis(mesh, ElementVector(ElementQuad2()), intorder=FE_INTORDER)
-    pb = Basis(mesh, ElementQuad1(), quadrature=ub.quadrature)
-    forms = _weak_forms(modulus, nu, eigenstrain)
-    A = asm(forms.a_uu, ub)
-    B = asm(forms.b_up, ub, pb)
-    Cm = asm(forms.c_pp, pb)
-    K = bmat([[A, B.T], [B, -Cm]], "csr")
-    F = np.concatenate([asm(forms.f_u, ub), asm(forms.f_p, pb)])
-    ir, iz = ub.split_indices()
-    loc = ub.doflocs[:, ir]
-    x = solve(*condense(K, F, D=_fixed_dofs(ub, loc, r_nodes, z_nodes)))
-    return AxiSolution(loc=loc, u_r=x[ir], u_z=x[iz], p=x[ub.N:], dofs=int(K.shape[0]),
-                       elements=int(mesh.nelements))
 
 
 # --- functionals of a trace -----------------------------------------------------------------
@@ -448,30 +221,3 @@ def solve_fe(spec, profile, *, mesh_size: float | None = None,
         cavity_volume_ml=sl.cavity_volume_ml, faces=faces, neutral_plane=neutral,
         z_neutral_mm=float(zn_line), mesh_size_mm=h, dofs=sol.dofs, elements=sol.elements,
         elapsed_s=time.perf_counter() - t0, r_mm=r, u_z_mm=uz)
-
-
-# --- where the composite plate is good enough ---------------------------------------------------
-def fe_band(spec, profile=None) -> float:
-    """The largest thickness ratio H/R (H = h_s + h_f) up to which the composite plate's phi,
-    dome height and cavity volume were measured within 5 % of this FE, for ``spec``'s kind of
-    design: disk or annulus, and a misfit that vanishes at the free edges (every calibrated
-    triangle and printed fit) or reaches them (uniform, or a table whose edge value exceeds
-    FE_BAND_EDGE_LOADED_FRACTION of its peak), at the swimmer's film ratio h_f/h_s = 1/9 or at
-    >= 1/3 (wider). Source: the map of benchmarks/model_fe.py (docs/model-fe.md),
-    FE_BAND_MAX_H_OVER_R*. Both tiers are linear: independent of the strain.
-
-    Design is outside composite's 5 % band when (h_s + h_f) / R > fe_band(spec).
-    """
-    if profile is None:
-        from moldgen.spec.profiles import profile_for_spec
-
-        profile = profile_for_spec(spec)
-    _, e0, e1 = profile.segments(spec.rin)
-    peak = float(max(np.max(np.abs(e0)), np.max(np.abs(e1))))
-    edge = abs(float(e1[-1]))
-    if spec.is_annulus:
-        edge = max(edge, abs(float(e0[0])))
-    loaded = peak > 0 and edge > FE_BAND_EDGE_LOADED_FRACTION * peak
-    key = ("edge_loaded" if loaded else "edge_free") + ("_annulus" if spec.is_annulus else "_disk")
-    thick = spec.h_f / spec.h_s >= FE_BAND_THICK_FILM_RATIO - 1e-12
-    return (FE_BAND_MAX_H_OVER_R_THICK_FILM if thick else FE_BAND_MAX_H_OVER_R)[key]
