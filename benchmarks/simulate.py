@@ -359,7 +359,7 @@ def felupe_side_by_side(pressure: float, h: float, increments: int = 8,
     gauge pressure ``pressure``: the same node grid as 9-node quads, follower pressure on the
     channel walls (the faces of the removed channel quads), u_z = 0 at the inner bottom
     corner, u_r = 0 on the axis; phi from the rim face's end nodes and the dome height from
-    the bottom face, as moldgen.simulate.run.measure takes them. ``former``: also the run as
+    the bottom face, as moldgen.simulate.state.measure takes them. ``former``: also the run as
     this benchmark made it before (points as (r, z), which felupe reads as (axial, radial):
     the section revolved about its bottom face's line z = 0 instead of the axis r = 0)."""
     fem = _felupe()

@@ -66,7 +66,7 @@ def test_first_crossing_agrees_with_brute_force(name):
 
 
 def test_the_section_mesh_unloaded_is_simple():
-    from moldgen.simulate.run import boundary_loops, outline
+    from moldgen.simulate.state import boundary_loops, outline
     from moldgen.simulate.section import mesh_section, section_from_spec
     from moldgen.spec.designspec import DesignSpec
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from moldgen.simulate import output
-from moldgen.simulate.run import boundary_loops, simulate
+from moldgen.simulate.run import simulate
+from moldgen.simulate.state import boundary_loops
 from moldgen.simulate.section import mesh_section
 from moldgen.spec.designspec import DesignSpec
 

@@ -26,7 +26,8 @@ from scipy.optimize import brentq
 from moldgen.simulate.fe import Model
 from moldgen.simulate.newton import newton
 from moldgen.simulate.material import Material
-from moldgen.simulate.run import input_volume, simulate
+from moldgen.simulate.run import simulate
+from moldgen.simulate.state import input_volume
 from moldgen.spec.designspec import DesignSpec
 
 A_IN, B_OUT, LEN = 5.0, 10.0, 1.0

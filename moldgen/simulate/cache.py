@@ -3,7 +3,7 @@ design twice (``catalogue --simulate``, ``--profile simulated``, ``design --by s
 ``calibrate actuator``).
 
 ``simulate(spec, ...)`` has the signature of :func:`moldgen.simulate.run.simulate` and returns an
-equal :class:`~moldgen.simulate.run.Simulation`; a second call with the same design and options
+equal :class:`~moldgen.simulate.state.Simulation`; a second call with the same design and options
 reads it back instead of running the FE.
 
 Key: ``spec.digest(moldgen.__version__)`` (the resolved design without its name), the simulate
@@ -41,7 +41,8 @@ from moldgen import constants as C
 #: Bumped when the stored format changes (2: Simulation.stability, issue 24).
 CACHE_FORMAT = 2
 #: The modules whose source determines a simulation's result (relative to the package).
-CODE_MODULES = ("simulate/run.py", "simulate/fe.py", "simulate/forms.py", "simulate/membrane.py",
+CODE_MODULES = ("simulate/run.py", "simulate/state.py", "simulate/stops.py",
+                "simulate/problem.py", "simulate/arclength.py", "simulate/fe.py", "simulate/forms.py", "simulate/membrane.py",
                 "simulate/pressure.py", "simulate/linsolve.py", "simulate/newton.py",
                 "simulate/section.py",
                 "simulate/crossing.py", "simulate/material.py", "simulate/stability.py",
@@ -144,6 +145,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
              stop_at_bifurcation: bool = False):
     """:func:`moldgen.simulate.run.simulate` through the cache (see the module docstring)."""
     from moldgen.simulate import run
+    from moldgen.simulate.state import Simulation
     from moldgen.simulate.material import DEFAULT_MATERIAL
 
     material = DEFAULT_MATERIAL if material is None else material
@@ -156,7 +158,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         return run.simulate(spec, progress=progress, **opts)
     path = root / f"{cache_key(spec, **opts)}.pkl"
     sim = _read(path)
-    if sim is not None and isinstance(sim, run.Simulation):
+    if sim is not None and isinstance(sim, Simulation):
         if progress:
             progress(1.0)
         return dataclasses.replace(sim, spec=spec)  # the same design, perhaps under another name

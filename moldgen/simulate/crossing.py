@@ -1,5 +1,5 @@
 """Whether the deformed section is still a valid, resolved shape: the first place where its
-boundary (the vertex polylines of :func:`moldgen.simulate.run.outline`) crosses itself.
+boundary (the vertex polylines of :func:`moldgen.simulate.state.outline`) crosses itself.
 
 A crossing means either contact (a ballooning skin meeting another part of the section or
 the axis -- contact is not modelled) or a skin so thin against the length of its elements that

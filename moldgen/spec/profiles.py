@@ -322,7 +322,7 @@ def profile_for_spec(spec, *, sim=None, step=None) -> Profile:
 
 def from_simulation(spec, sim, *, step=None, volume_ml: float | None = None) -> Profile:
     """The ``simulated`` profile read from a section simulation ``sim`` (a
-    :class:`moldgen.simulate.run.Simulation`): its ``step`` (default its last) top-surface
+    :class:`moldgen.simulate.state.Simulation`): its ``step`` (default its last) top-surface
     radial strain, held flat to the layer's edges; ``volume_ml`` (default 4 mL) is the input
     volume it was asked for, and a run that stopped short of it says so in a warning."""
     from moldgen import constants as C
