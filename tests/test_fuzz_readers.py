@@ -440,7 +440,8 @@ def _tv(v) -> str:
 
 @st.composite
 def material_toml(draw) -> bytes:
-    from moldgen.simulate.material import MODELS, TOML_KEYS
+    from moldgen.simulate.hyperelastic import MODELS
+    from moldgen.simulate.material_file import TOML_KEYS
 
     kind = draw(st.sampled_from(["table", "table", "table", "bytes", "no-table"]))
     if kind == "bytes":

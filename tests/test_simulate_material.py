@@ -12,9 +12,12 @@ import pytest
 from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.simulate.fit import FAMILIES, band_errors, fit, fit_constrained
+from moldgen.simulate.constitutive_axi import AXI_COMP
+from moldgen.simulate.hyperelastic import Material
 from moldgen.simulate.material import (DEFAULT_MATERIAL, ECOFLEX_0050_FITS, ECOFLEX_0050_NH_MU_KPA,
-                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, AXI_COMP, Material,
-                                       load_material, material, stress_tangent, to_toml)
+                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, load_material, material,
+                                       stress_tangent)
+from moldgen.simulate.material_file import to_toml
 
 DATA = Path(__file__).parent / "data" / "ecoflex_0050_uniaxial.csv"
 

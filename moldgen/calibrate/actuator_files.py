@@ -11,7 +11,7 @@ from moldgen.calibrate.actuator import ActuatorFit
 def material_toml(fit: ActuatorFit) -> str:
     """``material.toml`` in the format :func:`moldgen.simulate.material.load_material` reads
     (``--material FILE``), the fit in its [fit] table (not read back)."""
-    from moldgen.simulate.material import to_toml
+    from moldgen.simulate.material_file import to_toml
 
     sc = fit.constant("scale")
     mu = fit.constant("mu0_kpa")

@@ -225,7 +225,7 @@ def calibrate_coupon(path: str, *, gauge_mm: float = coupon_dims.GAUGE_MM,
 
 
 def material_toml(cal: CouponCalibration) -> str:
-    from moldgen.simulate.material import to_toml
+    from moldgen.simulate.material_file import to_toml
 
     f = cal.fits[cal.family]
     extra = {"family": f.family, "file": cal.file, "points": f.n,

@@ -27,7 +27,7 @@ from skfem import Basis, ElementTriP1, ElementTriP2, ElementVector, FacetBasis, 
 
 from moldgen.simulate.forms import TWO_PI, _arr, _dF
 from moldgen.simulate.linsolve import Factorisation
-from moldgen.simulate.material import Material
+from moldgen.simulate.hyperelastic import Material
 from moldgen.simulate.membrane import Membrane
 from moldgen.simulate.pressure import PressureLoad
 

@@ -1,4 +1,4 @@
-"""Least-squares fits of the hyperelastic families of :mod:`moldgen.simulate.material` to
+"""Least-squares fits of the hyperelastic families of :mod:`moldgen.simulate.hyperelastic` to
 incompressible uniaxial nominal-stress data, with 95 % confidence intervals.
 
 Residuals are relative, r_i = P_model(l_i) / P_i - 1, so every strain band counts by its
@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from moldgen.simulate.material import Material
+from moldgen.simulate.hyperelastic import Material
 
 #: Fit families by name: (model, number of terms)
 FAMILIES = {"neo-hookean": ("yeoh", 1), "yeoh2": ("yeoh", 2), "yeoh": ("yeoh", 3),

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from skfem import BilinearForm, Functional, LinearForm
 
-from moldgen.simulate.material import AXI_COMP
+from moldgen.simulate.constitutive_axi import AXI_COMP
 
 #: (i, j) of the five non-zero components of F, in this order: rr, rz, zr, zz, tt
 _COMP = AXI_COMP
