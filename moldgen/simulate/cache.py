@@ -42,16 +42,15 @@ from moldgen import constants as C
 CACHE_FORMAT = 2
 #: The modules whose source determines a simulation's result (relative to the package).
 CODE_MODULES = ("simulate/run.py", "simulate/state.py", "simulate/stops.py",
-                "simulate/problem.py", "simulate/arclength.py", "simulate/fe.py", "simulate/forms.py", "simulate/membrane.py",
-                "simulate/pressure.py", "simulate/linsolve.py", "simulate/newton.py",
-                "simulate/section.py",
+                "simulate/problem.py", "simulate/arclength.py", "simulate/fe.py",
+                "simulate/forms.py", "simulate/membrane.py", "simulate/pressure.py",
+                "simulate/linsolve.py", "simulate/newton.py", "simulate/section.py",
                 "simulate/crossing.py", "simulate/material.py", "simulate/material_file.py",
                 "simulate/hyperelastic.py", "simulate/constitutive.py",
                 "simulate/constitutive_axi.py", "simulate/stability.py",
                 "simulate/harmonic_terms.py", "simulate/spectrum.py",
-                "simulate/stability_const.py", "simulate/bifurcation.py",
-                "spec/construction.py", "geometry/layout.py", "constants.py",
-                "spec/designspec.py")
+                "simulate/stability_const.py", "simulate/bifurcation.py", "spec/construction.py",
+                "geometry/layout.py", "constants.py", "spec/designspec.py")
 _OFF = ("off", "0", "none", "no", "false")
 
 
