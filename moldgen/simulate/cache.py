@@ -50,7 +50,8 @@ CODE_MODULES = ("simulate/run.py", "simulate/state.py", "simulate/stops.py",
                 "simulate/constitutive_axi.py", "simulate/stability.py",
                 "simulate/harmonic_terms.py", "simulate/spectrum.py",
                 "simulate/stability_const.py", "simulate/bifurcation.py", "spec/construction.py",
-                "geometry/layout.py", "constants.py", "spec/designspec.py")
+                "geometry/layout.py", "geometry/channel_volume.py", "constants.py",
+                "spec/designspec.py")
 _OFF = ("off", "0", "none", "no", "false")
 
 
