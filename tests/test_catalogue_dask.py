@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from moldgen import catalogue as cat
-from moldgen.catalogue import pool
+from moldgen.catalogue import cluster as dask_path
 
 HERE = Path(__file__).resolve().parent
 distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed "
@@ -52,7 +52,7 @@ def test_dask_equals_local_standin(tmp_path, cluster, monkeypatch):
 def test_bad_scheduler_is_a_clear_error(tmp_path, monkeypatch):
     # nothing listens on port 1: the connection is refused at once and retried until the
     # timeout; half a second is enough to take the same path as the default's 20 s
-    monkeypatch.setattr(pool, "DASK_CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(dask_path, "DASK_CONNECT_TIMEOUT_S", 0.5)
     with pytest.raises(cat.CatalogueError, match="cannot connect"):
         _run(tmp_path / "x", scheduler="tcp://127.0.0.1:1", builder="catalogue_standin:build_design",
              preview=False)

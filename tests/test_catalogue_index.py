@@ -249,7 +249,7 @@ def test_workers_are_pinned_one_core_each_only_when_they_fit():
 # --- the index is streamed from the run's row store -----------------------------------------
 
 def _store_of(tmp_path, rows_list):
-    from moldgen.catalogue.run import RowStore
+    from moldgen.catalogue.result import RowStore
 
     store_ = RowStore(tmp_path / ".tmp")
     for r in reversed(rows_list):  # arrival order is not grid order
@@ -277,7 +277,7 @@ def test_streamed_index_is_the_whole_document_dumped(tmp_path, n):
     """index.json written row by row is byte for byte ``dumps`` of the whole document (the
     text written before the index was streamed), and the CSV and page are what the functions
     over a list of rows give."""
-    from moldgen.catalogue.run import CatalogueResult
+    from moldgen.catalogue.result import CatalogueResult
     from moldgen.catalogue.store import dumps
 
     rows_list = _many_rows(n)
@@ -313,7 +313,7 @@ def test_writing_the_index_holds_one_row_at_a_time(tmp_path):
     row is ~3 kB of JSON, and holding the rows, or the page's text, took > 10 kB a row)."""
     import tracemalloc
 
-    from moldgen.catalogue.run import CatalogueResult
+    from moldgen.catalogue.result import CatalogueResult
 
     index.prepare()
     peaks = {}

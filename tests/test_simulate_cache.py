@@ -112,7 +112,7 @@ def test_corrupt_entry_is_a_miss_and_off_disables(counted, tmp_path, monkeypatch
 
 
 def test_profile_simulated_and_catalogue_worker_use_it(counted, tmp_path, monkeypatch):
-    from moldgen.catalogue import pool
+    from moldgen.catalogue import worker
     from moldgen.simulate.profile import simulated_profile
 
     spec = _spec()
@@ -122,6 +122,6 @@ def test_profile_simulated_and_catalogue_worker_use_it(counted, tmp_path, monkey
     work = tmp_path / "w"
     work.mkdir()
     opts = {"pressure_kpa": [0.0, 1.0], "mesh_size_mm": H}
-    r1 = pool._simulate_one(spec, work, opts)
-    r2 = pool._simulate_one(spec, work, opts)
+    r1 = worker._simulate_one(spec, work, opts)
+    r2 = worker._simulate_one(spec, work, opts)
     assert len(counted) == 2 and r1 == r2

@@ -26,9 +26,14 @@ must be on a filesystem the workers share.
 
 Modules, one role each: :mod:`~moldgen.catalogue.grid` (grid parsing, the TOML config),
 :mod:`~moldgen.catalogue.store` (the root on disk: locks, temp dirs, commits, the up-to-date
-check), :mod:`~moldgen.catalogue.rows` (a design's index row), :mod:`~moldgen.catalogue.pool`
-(the worker function and where it runs), :mod:`~moldgen.catalogue.index` (index.json, .csv,
-.html) and :mod:`~moldgen.catalogue.run` (one run, start to end).
+check), :mod:`~moldgen.catalogue.rows` (a design's index row), :mod:`~moldgen.catalogue.worker`
+(the worker function: one design, task in, row out; and running it inline),
+:mod:`~moldgen.catalogue.pool` (the local process pool: its workers and their scheduling),
+:mod:`~moldgen.catalogue.interrupts` (Ctrl-C and parent death around the pool's children),
+:mod:`~moldgen.catalogue.cluster` (submission to a Dask cluster),
+:mod:`~moldgen.catalogue.result` (a run's rows, spooled to disk, and its counts),
+:mod:`~moldgen.catalogue.index` (index.json, .csv, .html) and :mod:`~moldgen.catalogue.run`
+(one run, start to end).
 
 Layer: above the build pipeline (it builds every design with :mod:`moldgen.build`) and
 everything under it; independent of :mod:`moldgen.serve`; imported only by the CLI
@@ -38,12 +43,13 @@ everything under it; independent of :mod:`moldgen.serve`; imported only by the C
 from moldgen.catalogue.grid import (CatalogueConfig, Design, design_id, expand, field_name,
                                     load_config, parse_grid, parse_values)
 from moldgen.catalogue.index import index_rows, write_index
-from moldgen.catalogue.pool import DEFAULT_BUILDER, build_one
 from moldgen.catalogue.rows import OPTIONAL_COLUMNS, RESULT_COLUMNS, summarise
-from moldgen.catalogue.run import CatalogueResult, run_catalogue
+from moldgen.catalogue.result import CatalogueResult
+from moldgen.catalogue.run import run_catalogue
 from moldgen.catalogue.store import (DESIGN_FILE, INDEX_FILES, LOCK_FILE, STATUS_BUILT,
                                      STATUS_FAILED, STATUS_SKIPPED, TMP_DIR, CatalogueError,
                                      check_design, clean_stale, requested_parts)
+from moldgen.catalogue.worker import DEFAULT_BUILDER, build_one
 
 __all__ = [
     "CatalogueConfig", "CatalogueError", "CatalogueResult", "DEFAULT_BUILDER",

@@ -13,16 +13,14 @@ import functools
 import io
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import moldgen
+from moldgen.catalogue.result import CatalogueResult
 from moldgen.catalogue.rows import (AS_BUILT_COLUMNS, OPTIONAL_COLUMNS, RESULT_COLUMNS,
                                     SIMULATE_COLUMNS)
 from moldgen.catalogue.store import INDEX_FILES, STATUS_FAILED, dumps, write_files
 from moldgen.spec.designspec import FIELD_NAMES
-
-if TYPE_CHECKING:
-    from moldgen.catalogue.run import CatalogueResult
 
 TEMPLATE = "index.html.j2"
 
@@ -108,7 +106,7 @@ def optional_columns(rows: Iterable[Mapping[str, Any]]) -> list[str]:
 def write_index(result: "CatalogueResult") -> dict[str, Path]:
     """index.json, index.csv and index.html in the root, written atomically together.
 
-    Streamed: the rows are read (from the run's :class:`~moldgen.catalogue.run.RowStore`)
+    Streamed: the rows are read (from the run's :class:`~moldgen.catalogue.result.RowStore`)
     once to survey them and once per file, and each file is written row by row, so writing
     the index holds one row at a time, not the catalogue."""
     root = result.root
@@ -181,7 +179,8 @@ def prepare() -> None:
     """Import and load what writing the index needs -- the page template, the summary plots,
     the atomic writer -- now (a catalogue does this while its workers start, so that it is
     not on the critical path after the last design)."""
-    from moldgen.files import export  # noqa: F401
+    from moldgen.files import export
+    del export  # (imported for store.write_files, the atomic writer)
 
     _template()
 
@@ -192,7 +191,8 @@ def _template():
 
     import jinja2
 
-    from moldgen.fabrication import preview  # noqa: F401  (the summary plots)
+    from moldgen.fabrication import preview
+    del preview  # (imported for the summary plots)
 
     text = importlib.resources.files("moldgen.catalogue").joinpath("templates", TEMPLATE) \
         .read_text(encoding="utf-8")

@@ -1,41 +1,27 @@
-"""Where designs are built: the worker function, a local process pool, inline, or Dask.
+"""The local process pool of a catalogue: ``jobs`` worker processes, scheduled by this one.
 
-Workers take and return plain dicts (Manifold objects do not pickle); the same worker function
-:func:`build_one` runs in this process (``jobs=1``), under :class:`LocalPool` and, with
-``scheduler=``, on a Dask distributed cluster (``client.map``). Dask is imported only on that
-path; on a cluster the root must be on a filesystem the workers share.
-
-The local pool forks its workers from a forkserver that has imported the build's modules once
+The pool forks its workers from a forkserver that has imported the build's modules once
 (numpy, the CAD kernel, moldgen's geometry), so a worker is ready in milliseconds and a worker
 that crashed is replaced as cheaply. The forkserver is a fresh interpreter that only imported
 modules -- no CAD kernel threads exist yet when it forks, unlike a plain fork of this process.
-Each worker holds up to :data:`CATALOGUE_PREFETCH` tasks, so it never waits
-for this process between designs; when a worker dies, the design it was building fails and the
-ones queued behind it go back to the pending list.
+Each worker runs :func:`moldgen.catalogue.worker.build_one` and holds up to
+:data:`CATALOGUE_PREFETCH` tasks, so it never waits for this process between designs; when a
+worker dies, the design it was building fails and the ones queued behind it go back to the
+pending list. The signal handling around the children is :mod:`moldgen.catalogue.interrupts`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import importlib
 import os
 import signal
-import sys
 import time
 from collections import deque
-from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Sequence
 
-import moldgen
-from moldgen.catalogue import store
-from moldgen.catalogue.grid import design_id
-from moldgen.catalogue.rows import error_text, failed_row, summarise
-from moldgen.catalogue.store import DESIGN_FILE, STATUS_BUILT, CatalogueError
-from moldgen.spec.designspec import DesignSpec
+from moldgen.catalogue.interrupts import set_parent_death_signal, sigint_deferred
+from moldgen.catalogue.rows import failed_row
+from moldgen.catalogue.worker import OnRow, build_one
 
-#: How long ``--scheduler`` waits to reach the Dask scheduler, s: long enough for a scheduler on
-#: another host that is still starting, short enough that a typo'd address fails promptly.
-DASK_CONNECT_TIMEOUT_S = 20.0
 #: How the local catalogue pool starts its workers: "forkserver" forks each from a server that
 #: imported the build's modules once (a worker is ready in ms; no CAD-kernel threads exist in
 #: the server, so forking it is safe, unlike a fork of a process that has run CSG); "spawn"
@@ -48,10 +34,6 @@ CATALOGUE_PREFETCH = 2
 #: kills them: a worker exits in well under a second once its pipe says stop.
 CATALOGUE_JOIN_TIMEOUT_S = 5.0
 
-#: The builder every design goes through (``moldgen build``'s library function), as an import
-#: path so that it reaches forked, spawned and Dask workers by name.
-DEFAULT_BUILDER = "moldgen.build:build_design"
-
 #: Modules a worker needs for a build, imported once by the forkserver before it forks workers
 #: (missing ones are skipped). Imports only: nothing here may start threads.
 #: ``__main__`` is the calling script (children would each re-import it otherwise).
@@ -59,235 +41,15 @@ PRELOAD = ("__main__", "numpy", "manifold3d", "moldgen.build", "moldgen.files.pa
            "moldgen.result", "moldgen.geometry.layout", "moldgen.geometry.kernel",
            "moldgen.geometry.moulds", "moldgen.geometry.assistor", "moldgen.geometry.fins",
            "moldgen.files.checks", "moldgen.files.export", "moldgen.files.stl", "moldgen.files.threemf", "moldgen.model",
-           "moldgen.fabrication.plate", "moldgen.fabrication.casting", "moldgen.fabrication.preview", "moldgen.catalogue.pool")
-
-OnRow = Callable[[dict], None]
-
-
-# ============================================================================================
-# The worker: one design, task dict in, row dict out
-# ============================================================================================
-
-def _import(path: str) -> Callable:
-    mod, _, attr = path.partition(":")
-    return getattr(importlib.import_module(mod), attr)
-
-
-def _build_one(builder: str | None, spec: DesignSpec, out_dir: Path,
-               parts: Sequence[str] | None, formats: Sequence[str], preview: bool,
-               verify: bool = True) -> dict[str, Any]:
-    """The catalogue's one call into the build: ``spec`` built and written into ``out_dir`` by
-    ``build_design(spec, BuildOptions, out=...)`` (the same function as ``moldgen build``),
-    its report (``BuildResult.to_dict()``, what ``report.json`` holds) as a dict."""
-    from moldgen.result import BuildOptions
-
-    build = _import(builder or DEFAULT_BUILDER)
-    options = BuildOptions(parts=tuple(parts) if parts else None, formats=tuple(formats),
-                           force=True, preview=preview, verify=verify)
-    result = build(spec, options, out=out_dir)
-    return result.to_dict() if hasattr(result, "to_dict") else dict(result)
-
-
-def _simulate_one(spec: DesignSpec, work: Path, options: Mapping[str, Any] | None
-                  ) -> dict[str, Any] | None:
-    """With ``options`` (``pressure_kpa``: the loads, ``mesh_size_mm``): the section FE of
-    ``spec`` (``moldgen simulate``'s library function), its files written into ``work`` beside
-    the build's, and the row's simulate columns; None without."""
-    if not options:
-        return None
-    from moldgen.catalogue.rows import simulate_columns
-    from moldgen.simulate import output
-    from moldgen.simulate.cache import simulate  # cached by spec digest + options
-
-    sim = simulate(spec, pressures=list(options["pressure_kpa"]), h=options["mesh_size_mm"])
-    for name, blob in output.files(sim).items():
-        (work / name).write_bytes(blob)
-    return {"simulate": dict(options), **simulate_columns(sim)}
-
-
-def build_one(task: Mapping[str, Any]) -> dict[str, Any]:
-    """Build one design into a temp dir under the root and rename it into place.
-
-    ``task``: ``id``, ``spec`` (a dict of spec fields), ``root``, ``parts`` (short names, or
-    None for the design's defaults), ``formats``, ``builder`` (``module:function``),
-    ``preview``, ``verify`` (the as-built verdict), ``simulate`` (None, or the section
-    simulation's options: see
-    :func:`_simulate_one`). Returns the design's index row; never raises for a failing design (the row
-    says ``failed`` with the error).
-    """
-    t0 = time.perf_counter()
-    root, did = Path(task["root"]), task["id"]
-    try:
-        spec = DesignSpec(**task["spec"])
-        if design_id(spec) != did:
-            raise CatalogueError(f"design {did}: the spec resolves to {design_id(spec)} "
-                                 "(tool version mismatch between client and worker?)")
-        with store.workspace(root, did) as (work, old):
-            report = _build_one(task.get("builder"), spec, work, task.get("parts"),
-                                task["formats"], task.get("preview", True),
-                                task.get("verify", True))
-            if report.get("spec_digest") != did:
-                raise CatalogueError(f"design {did}: the build reports spec_digest "
-                                     f"{report.get('spec_digest')}")
-            simulated = _simulate_one(spec, work, task.get("simulate"))
-            row = _design_row(task, spec, work, report, t0)
-            if simulated is not None:
-                row.update(simulated)
-            # a plain write: the work dir is private until the rename commits it whole, and
-            # a design.json lost to a power cut only means a rebuild (the build's files are
-            # synced by the build; the check re-hashes them)
-            (work / DESIGN_FILE).write_text(store.dumps(row), encoding="utf-8")
-            store.commit(work, root / did, old)
-        return row
-    except Exception as exc:  # noqa: BLE001 - a failing design must not stop the others
-        return failed_row(task, error_text(exc), round(time.perf_counter() - t0, 3))
-
-
-def _design_row(task: Mapping[str, Any], spec: DesignSpec, work: Path,
-                report: Mapping[str, Any], t0: float) -> dict[str, Any]:
-    """The row ``design.json`` stores (the index columns); the files' sha256s are the build's
-    manifest in ``report.json``."""
-    files = sorted(p.relative_to(work).as_posix() for p in work.rglob("*")
-                   if p.is_file() and p.name != DESIGN_FILE)
-    return {
-        "id": task["id"], "name": spec.name, "status": STATUS_BUILT, "error": None,
-        "tool_version": moldgen.__version__, "spec": spec.to_dict(),
-        **summarise(report, spec),
-        "parts_requested": task.get("parts"),
-        "formats": sorted(task["formats"]),
-        "preview": dict(report.get("preview") or {}),
-        "files": files,
-        "build_s": round(time.perf_counter() - t0, 3),
-    }
-
-
-# ============================================================================================
-# Executors
-# ============================================================================================
-
-def run_inline(tasks: Sequence[dict], on_row: OnRow) -> None:
-    for task in tasks:
-        on_row(build_one(task))
-
-
-#: Designs a catalogue keeps submitted to a Dask cluster at once, per worker thread of the
-#: cluster (at least :data:`DASK_MIN_INFLIGHT`): enough that no thread waits for the client,
-#: few enough that the client's futures and tasks do not grow with the catalogue.
-DASK_INFLIGHT_PER_THREAD = 2
-DASK_MIN_INFLIGHT = 16
-
-
-def run_dask(tasks: Sequence[dict], scheduler: Any, on_row: OnRow) -> None:
-    import uuid
-
-    try:
-        from dask.distributed import Client, as_completed
-    except ImportError:
-        raise CatalogueError("--scheduler needs Dask: pip install 'moldgen-doming[dask]'") from None
-    try:
-        client = Client(scheduler, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
-    except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ... from distributed
-        raise CatalogueError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
-    with client:
-        nonce = uuid.uuid4().hex[:8]
-        try:
-            threads = sum(client.nthreads().values())
-        except Exception:  # noqa: BLE001 - an old scheduler: the floor
-            threads = 0
-        window = max(DASK_MIN_INFLIGHT, DASK_INFLIGHT_PER_THREAD * threads)
-        pending = iter(tasks)
-        task_of: dict[str, dict] = {}
-        running = as_completed()
-
-        def submit() -> None:
-            task = next(pending, None)
-            if task is not None:
-                fut = client.submit(build_one, task, pure=False,
-                                    key=f"moldgen-build-{task['id']}-{nonce}")
-                task_of[fut.key] = task
-                running.add(fut)
-        for _ in range(window):
-            submit()
-        for fut in running:
-            task = task_of.pop(fut.key)
-            try:
-                row = fut.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker etc.: this design only
-                row = failed_row(task, f"dask: {error_text(exc)}")
-            on_row(row)
-            submit()
-
-
-# --- the local pool ----------------------------------------------------------------------------
-
-def _set_parent_death_signal(client_pid: int) -> None:
-    """Linux: die with the parent (the forkserver, which exits when the catalogue does; with
-    ``spawn`` the catalogue itself), so ``kill -9`` of the catalogue leaves no builders; exit
-    now if the catalogue is already gone."""
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            PR_SET_PDEATHSIG = 1
-            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-        except Exception:  # noqa: BLE001 - best effort
-            pass
-    try:
-        os.kill(client_pid, 0)
-    except ProcessLookupError:
-        os._exit(1)
-    except PermissionError:
-        pass
-
-
-@contextlib.contextmanager
-def _sigint_deferred():
-    """A Ctrl-C while a child process starts (the forkserver, a worker) is held back, and
-    raised when the block ends.
-
-    Two things: SIGINT is blocked in this thread, and the child inherits that mask, so the
-    signal cannot reach the child before it ignores SIGINT -- the forkserver imports
-    :data:`PRELOAD` for a second or more (several under load) before it ignores SIGINT, and a
-    worker forked from it has the default handler until :func:`_worker_main` runs; a Ctrl-C
-    in either window killed that child with a KeyboardInterrupt traceback (multiprocessing's
-    resource tracker is started the same way, bpo-33613). And this process's Python handler is
-    swapped for one that only notes the signal: another thread (the CAD kernel's, numpy's)
-    still takes a process-wide SIGINT, and KeyboardInterrupt raised inside
-    ``Process.start()`` left a forked worker the pool did not know, hence never killed. Once
-    the child is in :attr:`LocalPool.workers`, the noted signal goes to the old handler.
-    """
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    noted: list[int] = []
-    old_handler = signal.getsignal(signal.SIGINT)
-    if old_handler is signal.SIG_IGN or old_handler is None:  # ignored, or not Python's
-        old_handler = None
-    else:
-        try:
-            signal.signal(signal.SIGINT, lambda signum, _frame: noted.append(signum))
-        except ValueError:  # not the main thread: the mask only
-            old_handler = None
-    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a blocked one is noted now
-        if old_handler is not None:
-            signal.signal(signal.SIGINT, old_handler)
-            if noted:
-                if callable(old_handler):
-                    old_handler(signal.SIGINT, None)  # default_int_handler: KeyboardInterrupt
-                elif old_handler == signal.SIG_DFL:
-                    signal.raise_signal(signal.SIGINT)
+           "moldgen.fabrication.plate", "moldgen.fabrication.casting", "moldgen.fabrication.preview",
+           "moldgen.catalogue.worker", "moldgen.catalogue.pool")
 
 
 def _worker_main(conn, client_pid: int, cpu: int | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the catalogue stops its workers
-    if hasattr(signal, "pthread_sigmask"):  # started with it blocked (_sigint_deferred)
+    if hasattr(signal, "pthread_sigmask"):  # started with it blocked (sigint_deferred)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    _set_parent_death_signal(client_pid)
+    set_parent_death_signal(client_pid)
     if cpu is not None:
         # One core per worker: the CAD kernel's thread pool otherwise sizes itself to every
         # core in each worker, and N workers x N threads on N cores contend (measured: one
@@ -387,7 +149,7 @@ class LocalPool:
         if cpu is None and self._cpus:
             cpu = self._cpus[len(self.workers) % len(self._cpus)]
         resource_tracker.ensure_running()  # (its start unblocks SIGINT: not inside the block)
-        with _sigint_deferred():
+        with sigint_deferred():
             w = _Worker(self.ctx, cpu)
             self.workers.append(w)
         return w
@@ -418,7 +180,7 @@ class LocalPool:
                 self.ctx.set_forkserver_preload(list(PRELOAD))
                 self._started_helpers.insert(0, server)
             resource_tracker.ensure_running()  # (its start unblocks SIGINT: not inside the block)
-            with _sigint_deferred():
+            with sigint_deferred():
                 server.ensure_running()
 
     def stop(self) -> None:

@@ -65,7 +65,7 @@ def dumps(obj: Any) -> str:
 
 def dumps_line(obj: Any) -> bytes:
     """``obj`` as one line of compact JSON (newline-terminated bytes): the catalogue's row
-    spool (:class:`moldgen.catalogue.run.RowStore`); read back, it dumps as :func:`dumps` of
+    spool (:class:`moldgen.catalogue.result.RowStore`); read back, it dumps as :func:`dumps` of
     ``obj`` does."""
     return (json.dumps(obj, separators=(",", ":"), default=_json_default) + "\n").encode()
 
