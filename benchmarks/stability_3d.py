@@ -18,6 +18,15 @@ cos(2 theta) amplitude a of the rim's bottom edge grows as a0 / (1 - P / P_c) ne
 bifurcation of the perfect disk (its n = 2 stiffness falls linearly in P); the Southwell line
 1/a against P gives the 3-D model's P_c. It is compared with the section FE's first n = 2
 critical pressure on the same section grid (moldgen.simulate.bifurcation, pressure control).
+
+``--petals N`` (default: the template's sheet, now 8 petals; 0: a whole sheet) models a petal
+sheet explicitly: the quarter's sectors follow the cut outline (:func:`gore_layout`: gores on
+the petal boundaries 2 pi k / N, i.e. on both mirror planes and at 45 deg for N = 8), the
+membrane absent in the gore columns beyond the root radius. Pressure control marches in
+``--steps`` steps, cutting a step in half when Newton (with a backtracking line search) does
+not converge within ``--max-iter`` iterations. The 8-fold pattern keeps the quarter valid:
+the primary path holds n = 0, 8, 16, ... (cancelled by the rim amplitude), n = 2 couples with
+n = 6, 10, ... only and stays a degenerate pair (no preferred phase against the petals).
 """
 
 from __future__ import annotations
@@ -37,12 +46,61 @@ from moldgen.simulate.fe import _tension_field  # noqa: E402
 from moldgen.simulate.material import load_material  # noqa: E402
 
 HOLE_MM = 0.5
+#: A petal sheet's gore columns are at least this wide (half angle, deg): a slit of zero width
+#: would be tied across by the hexahedra's shared nodes (the real gore is narrower than this
+#: inside r ~ 32 mm of the swimmer: 3.6 mm wide at the rim, 0.8 at r = 27, 0.24 at r = 22).
+GORE_MIN_DEG = 1.5
 
 
 # --- the revolved mesh -------------------------------------------------------------------------
-def revolved(sec, h, sectors):
+def gore_layout(sec, petals, per_petal=2, gore_min_deg=GORE_MIN_DEG):
+    """The quarter's sector boundaries of a petal sheet cut as moldgen.outline does: gores
+    centred on the petal boundaries 2 pi k / N (0, 45 and 90 deg for N = 8: on both mirror
+    planes), petals centred between. Returns (theta_j(r) for j = 0..S, the gore columns): a
+    gore column is [c - d(r), c + d(r)] about a gore centre c (half of it at 0 and pi/2),
+    d(r) = max(the gore's half angle w(r) / 2r, gore_min_deg), so the column's sector lines
+    follow the V where it is wider than the minimum; each petal between is cut into per_petal
+    equal sectors."""
+    from moldgen.geometry.volumes import petal_gore_width
+
+    if petals % 4:
+        raise SystemExit(f"{petals} petals do not fit the quarter's mirror planes (need 4k)")
+    r0, R = sec.sheet_petal_radius, sec.R
+    dmin = math.radians(gore_min_deg)
+
+    def half(r):
+        r = np.asarray(r, dtype=float)
+        w = np.array([petal_gore_width(float(x), r0, R, petals) for x in r.ravel()])
+        return np.maximum(0.5 * w.reshape(r.shape) / np.maximum(r, 1e-9), dmin)
+
+    step = 2.0 * math.pi / petals
+    k_last = petals // 4                     # gore centres k step, k = 0 .. k_last (pi / 2)
+    bounds, gore_cols = [(0.0, 0.0, None)], []
+    for k in range(k_last):
+        c = k * step
+        bounds.append((c, 1.0, None))                         # a gore's right edge
+        gore_cols.append(len(bounds) - 2)
+        bounds += [(c, 0.0, i / per_petal) for i in range(1, per_petal)]   # in the petal
+        bounds.append((c + step, -1.0, None))                 # the next gore's left edge
+    gore_cols.append(len(bounds) - 1)
+    bounds.append((0.5 * math.pi, 0.0, None))
+
+    def theta(j, r):
+        c, sg, frac = bounds[j]
+        d = half(r)
+        if frac is None:
+            return c + sg * d
+        lo, hi = c + d, c + step - d
+        return lo + frac * (hi - lo)
+
+    return theta, len(bounds) - 1, gore_cols
+
+
+def revolved(sec, h, sectors, petals=0, per_petal=2, gore_min_deg=None):
     """(MeshHex, modulus per element, sheet facets, channel-wall facets, rim bottom nodes at
-    theta = 0 and pi/2) of a quarter of the section's structured grid revolved."""
+    theta = 0 and pi/2, the sheet facets that lie in a gore column) of a quarter of the
+    section's structured grid revolved: ``sectors`` equal sectors, or for ``petals`` > 0 the
+    petal layout of :func:`gore_layout` (then ``sectors`` is ignored)."""
     from skfem import MeshHex, MeshHex2
 
     from moldgen.simulate.section import _levels, _radial_nodes, _rows
@@ -55,7 +113,15 @@ def revolved(sec, h, sectors):
         r[0] = HOLE_MM
     nz, nr = Z.shape
     hole = in_channel[None, :] & (row_seg == chan_seg)[:, None]          # (nz-1, nr-1)
-    th = np.linspace(0.0, 0.5 * math.pi, sectors + 1)
+    if petals:
+        theta_of, sectors, gore_cols = gore_layout(
+            sec, petals, per_petal, GORE_MIN_DEG if gore_min_deg is None else gore_min_deg)
+    else:
+        th = np.linspace(0.0, 0.5 * math.pi, sectors + 1)
+        gore_cols = []
+
+        def theta_of(j, r):
+            return th[j] + 0.0 * np.asarray(r, dtype=float)
     m = MeshHex.init_tensor(np.arange(nr, dtype=float), np.arange(sectors + 1, dtype=float),
                             np.arange(nz, dtype=float))
     cen = m.p[:, m.t].mean(axis=1)
@@ -76,7 +142,12 @@ def revolved(sec, h, sectors):
     rr = (1 - fa) * r[i0] + fa * r[i0 + 1]
     zz = ((1 - fa) * (1 - fc) * Z[k0, i0] + fa * (1 - fc) * Z[k0, i0 + 1]
           + (1 - fa) * fc * Z[k0 + 1, i0] + fa * fc * Z[k0 + 1, i0 + 1])
-    tt = b * (th[1] - th[0])
+    j0 = np.minimum(np.floor(b).astype(int), sectors - 1)
+    fb = b - j0
+    tt = np.zeros_like(b)
+    for j in range(sectors):
+        sel = j0 == j
+        tt[sel] = ((1 - fb[sel]) * theta_of(j, rr[sel]) + fb[sel] * theta_of(j + 1, rr[sel]))
     mesh = MeshHex2(np.vstack([rr * np.cos(tt), rr * np.sin(tt), zz]), idx.t)
     zc = mesh.p[2, mesh.t].mean(axis=0)
     modulus = np.where(zc < sec.h_f, sec.E_ratio, 1.0)
@@ -95,7 +166,10 @@ def revolved(sec, h, sectors):
                               & (np.abs(mesh.p[2]) < 1e-9))[0])
     rim1 = int(np.flatnonzero((np.abs(mesh.p[1] - sec.R) < 1e-9) & (np.abs(mesh.p[0]) < 1e-9)
                               & (np.abs(mesh.p[2]) < 1e-9))[0])
-    return mesh, modulus, sheet, walls, (rim0, rim1)
+    # the sheet facets in a gore column (by their index-space sector)
+    col = np.floor(b[mesh.facets[:, sheet]].mean(axis=0)).astype(int) if len(sheet) else sheet
+    in_gore = np.isin(col, gore_cols)
+    return mesh, modulus, sheet, walls, (rim0, rim1), in_gore
 
 
 # --- the 3-D model ---------------------------------------------------------------------------------
@@ -108,10 +182,13 @@ def _eps_M(n):
 
 
 class Model3D:
-    def __init__(self, sec, mat, h=4.0, sectors=4, tau=0.0):
+    def __init__(self, sec, mat, h=4.0, sectors=4, tau=0.0, petals=0, per_petal=2,
+                 gore_min_deg=None):
         from skfem import Basis, ElementHex1, ElementHex2, ElementVector, FacetBasis
 
-        mesh, modulus, sheet, walls, self.rim = revolved(sec, h, sectors)
+        mesh, modulus, sheet, walls, self.rim, in_gore = revolved(
+            sec, h, sectors, petals=petals, per_petal=per_petal, gore_min_deg=gore_min_deg)
+        self.petals = petals
         self.mesh, self.sec, self.mat = mesh, sec, mat
         self.ub = Basis(mesh, ElementVector(ElementHex2()), intorder=4)
         self.pb = Basis(mesh, ElementHex1(), quadrature=self.ub.quadrature)
@@ -139,6 +216,12 @@ class Model3D:
                    if len(sheet) else None)
         self._fw = self._facet_data(self.fw)
         self._fs = self._facet_data(self.fs) if self.fs is not None else None
+        if self._fs is not None and petals:
+            # the petal sheet: no membrane in a gore column beyond the root radius (the
+            # section FE's rule at its quadrature points: r > petal_radius)
+            Xs = self._fs["X"]
+            beyond = np.hypot(Xs[0], Xs[1]) > sec.sheet_petal_radius
+            self._fs["W"] = np.where(in_gore[:, None] & beyond, 0.0, self._fs["W"])
         self._Mz = _eps_M(np.asarray(self.fw.normals.view(np.ndarray)))
         if self.fs is not None:
             self.S, self.eps_c = sec.sheet_stiffness, sec.sheet_wrinkle_strain
@@ -181,8 +264,9 @@ class Model3D:
         F[2, 2] += 1.0
         return F
 
-    def assemble(self, x, P):
-        """Residual (all dofs) and the tangent (free dofs, CSC)."""
+    def assemble(self, x, P, tangent=True):
+        """Residual (all dofs) and the tangent (free dofs, CSC); the residual only if not
+        ``tangent``."""
         from scipy.sparse import coo_matrix
 
         u, pr = x[: self.nu], x[self.nu:]
@@ -196,6 +280,12 @@ class Model3D:
         ru = np.bincount(eu.ravel(), ru_l.ravel(), self.nu)
         rp = np.bincount(ep.ravel(), np.einsum("ieq,eq->ie", self._Np,
                                                (J - 1.0 - pq / self.K) * w).ravel(), self.np_)
+        if not tangent:
+            fv, _ = self._walls(u, P)
+            ru = ru - P * fv - self.f_imp
+            if self._fs is not None:
+                ru = ru + self._sheet(u)[0]
+            return np.concatenate([ru, rp])
         # tangent: K_ij = int G_iJ A[c_i J c_j L] G_jL
         kuu = np.zeros((81, 81) + w.shape[:1])
         for c in range(3):
@@ -324,38 +414,98 @@ def _solve(K, b):
     return splu(K).solve(b)
 
 
-def newton(model, x, P, tol=1e-8, max_iter=40):
+def newton(model, x, P, tol=1e-8, max_iter=40, line_search=0):
     ref = None
     for it in range(max_iter):
         R, K = model.assemble(x, P)
         res = np.linalg.norm(R[model.free])
+        if not np.isfinite(res) or (ref is not None and res > 1e6 * max(ref, 1.0)):
+            break
         ref = res if ref is None else ref
         if it and res <= tol * max(ref, 1.0):
             return x, it
         dx = np.zeros_like(x)
         dx[model.free] = _solve(K, -R[model.free])
-        x = x + dx
+        if not line_search:
+            x = x + dx
+            continue
+        # backtracking on the residual norm (the tension-field law's kinks: a full step from
+        # the slack branch can overshoot the taut one by orders of magnitude)
+        s = 1.0
+        for _ in range(line_search):
+            xt = x + s * dx
+            rt = np.linalg.norm(model.assemble(xt, P, tangent=False)[model.free])
+            if np.isfinite(rt) and rt < res:
+                break
+            s *= 0.5
+        x = xt
     raise RuntimeError(f"no convergence at P = {P} (residual {res:.3g})")
 
 
-def predicted(spec, h):
-    """The section FE's first n = 2 critical pressure, pressure control, same grid (with the
-    axis: the hole changes the centre only)."""
+def march(model, pmax, steps, max_iter=12, min_step=None, log=print):
+    """Pressure control from 0 to pmax: ``steps`` equal steps, each cut in half (down to
+    min_step) when Newton fails to converge within max_iter iterations, the next state
+    predicted by linear extrapolation of the last two. Returns [(P, amplitude, iterations)]
+    of every converged state and the pressure reached (pmax, or where the cutting gave up)."""
+    targets = list(np.linspace(0.0, pmax, steps + 1)[1:])
+    min_step = min_step if min_step is not None else pmax / steps / 64
+    x, _ = newton(model, np.zeros(model.nu + model.np_), 0.0)
+    rows = [(0.0, model.amplitude(x[: model.nu]), 0)]
+    log(f"  P = 0 kPa: a = {rows[0][1]:.5g} mm", flush=True)
+    prev = None                                                 # (P, x) of the state before
+    P = 0.0
+    while targets:
+        Pt = targets[0]
+        dP = Pt - P
+        guess = x if prev is None else x + (x - prev[1]) * (dP / (P - prev[0]))
+        try:
+            xn, it = newton(model, guess, float(Pt), max_iter=max_iter, line_search=4)
+        except (RuntimeError, np.linalg.LinAlgError, ValueError) as e:
+            if dP <= min_step:
+                log(f"  stopped at P = {P:.4g} kPa: {e}", flush=True)
+                return rows, P
+            targets.insert(0, P + 0.5 * dP)
+            log(f"  cut the step at P = {Pt:.4g} kPa to {0.5 * dP:.3g} kPa", flush=True)
+            continue
+        targets.pop(0)
+        prev, x, P = (P, x), xn, Pt
+        rows.append((float(P), model.amplitude(x[: model.nu]), it))
+        log(f"  P = {P:.4g} kPa: a = {rows[-1][1]:.5g} mm ({it} Newton iterations)",
+            flush=True)
+    return rows, P
+
+
+def predicted(spec, h, pmax=6.0, dp=0.5):
+    """The section FE's first n = 2 critical pressure, pressure control (dp steps to pmax),
+    same grid (with the axis: the hole changes the centre only); and its envelope's end (the
+    limit point's pressure, None if it reached pmax)."""
     from moldgen.simulate.run import simulate
 
-    s = simulate(spec, pressures=[float(p) for p in np.arange(0.5, 6.01, 0.5)], h=h)
+    s = simulate(spec, pressures=[float(p) for p in np.arange(dp, pmax + 1e-9, dp)], h=h)
     if s.stopped:
         print(f"section FE stopped: {s.stopped}")
-    return (s.stability["harmonics"]["2"] or {}).get("pressure_kpa")
+    end = float(s.steps[-1].pressure_kpa) if s.stopped and s.steps else None
+    return (s.stability["harmonics"]["2"] or {}).get("pressure_kpa"), end
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--template", default="swimmer")
     ap.add_argument("--h", type=float, default=4.0)
-    ap.add_argument("--sectors", type=int, default=4)
+    ap.add_argument("--sectors", type=int, default=4,
+                    help="equal sectors per quarter (a whole sheet)")
+    ap.add_argument("--petals", type=int, default=None,
+                    help="the sheet's petal count (default: the template's; 0: a whole sheet); "
+                         "a petal sheet is modelled explicitly: gores without membrane")
+    ap.add_argument("--petal-sectors", type=int, default=2, help="sectors across each petal")
+    ap.add_argument("--gore-min-deg", type=float, default=GORE_MIN_DEG,
+                    help="the gore columns' least half angle, deg")
     ap.add_argument("--tau", type=float, default=1e-5)
     ap.add_argument("--steps", type=int, default=8)
+    ap.add_argument("--max-iter", type=int, default=12,
+                    help="Newton iterations before a step is cut in half")
+    ap.add_argument("--fit-from", type=float, default=0.3,
+                    help="Southwell fit over P >= this fraction of the predicted P_c")
     ap.add_argument("--strain-limiter", default=None)
     ap.add_argument("--pmax", type=float, default=None,
                     help="the last pressure, kPa (default 0.9 of the predicted critical one)")
@@ -364,36 +514,44 @@ def main(argv=None):
     from moldgen.spec import load_template
 
     kw = {} if a.strain_limiter is None else {"strain_limiter": a.strain_limiter}
+    if a.petals is not None:
+        kw["sheet_petals"] = a.petals
     spec = load_template(a.template, **kw)
     sec = section_from_spec(spec)
+    petals = sec.sheet_petals if sec.sheet_z is not None else 0
     mat = load_material("marechal-ogden2")
     t0 = time.perf_counter()
-    Pc = predicted(spec, a.h)
+    Pc, end = predicted(spec, a.h, *((30.0, 1.0) if petals else (6.0, 0.5)))
     print(f"section FE, first n = 2 critical pressure (h = {a.h:g} mm): "
-          + ("none within 6 kPa" if Pc is None else f"{Pc:.4g} kPa"))
+          + ("none" if Pc is None else f"{Pc:.4g} kPa")
+          + (f"; its envelope ends at {end:.4g} kPa" if end else ""))
     if Pc is None and a.pmax is None:
         raise SystemExit("no critical pressure predicted: give --pmax")
     pmax = a.pmax if a.pmax is not None else 0.9 * Pc
-    m = Model3D(sec, mat, h=a.h, sectors=a.sectors, tau=a.tau)
-    print(f"3-D: {m.mesh.t.shape[1]} Q2 hexahedra (a quarter, {a.sectors} sectors), "
+    m = Model3D(sec, mat, h=a.h, sectors=a.sectors, tau=a.tau, petals=petals,
+                per_petal=a.petal_sectors, gore_min_deg=a.gore_min_deg)
+    lay = (f"{petals} petals: gores on 0, 45, 90 deg, {a.petal_sectors} sectors a petal"
+           if petals else f"{a.sectors} sectors")
+    print(f"3-D: {m.mesh.t.shape[1]} Q2 hexahedra (a quarter, {lay}), "
           f"{m.nu + m.np_} dofs; channel volume x4 {4 * m.channel_volume(np.zeros(m.nu)):.1f} "
-          f"mm^3 (section rings {sec.ring_volume_ml() * 1000:.1f})")
-    x = np.zeros(m.nu + m.np_)
-    rows = []
-    for P in np.linspace(0.0, pmax, a.steps + 1):
-        x, it = newton(m, x, float(P))
-        amp = m.amplitude(x[: m.nu])
-        rows.append((float(P), amp, it))
-        print(f"  P = {P:.4g} kPa: a = {amp:.5g} mm ({it} Newton iterations)", flush=True)
+          f"mm^3 (section rings {sec.ring_volume_ml() * 1000:.1f})", flush=True)
+    rows, reached = march(m, pmax, a.steps, max_iter=a.max_iter)
     P = np.array([r[0] for r in rows])
     A = np.array([r[1] for r in rows])
     # Southwell: 1/a = (1 - P / P_c) / a0 -> a straight line, zero at P_c
-    sel = P >= 0.3 * pmax / 0.9
+    ref_p = Pc if Pc else pmax / 0.9
+    sel = P >= a.fit_from * ref_p
+    if sel.sum() < 2:
+        sel = np.arange(len(P)) >= len(P) - 3
     k, b = np.polyfit(P[sel], 1.0 / A[sel], 1)
     Pc3 = -b / k if k < 0 else float("inf")
+    # and the last two states' secant
+    k2 = (1 / A[-1] - 1 / A[-2]) / (P[-1] - P[-2])
+    Pc3_last = P[-1] - (1 / A[-1]) / k2 if k2 < 0 else float("inf")
     ref = f"the section FE's {Pc:.4g} kPa (ratio {Pc3 / Pc:.3f})" if Pc else "none predicted"
-    print(f"3-D Southwell P_c = {Pc3:.4g} kPa against {ref}; a(last)/a(0) = "
-          f"{A[-1] / A[0]:.3g}; {time.perf_counter() - t0:.0f} s")
+    print(f"3-D Southwell P_c = {Pc3:.4g} kPa (fit P >= {P[sel][0]:.3g}) against {ref}; "
+          f"last two states' secant {Pc3_last:.4g} kPa; reached {reached:.4g} of {pmax:.4g} "
+          f"kPa; a(last)/a(0) = {A[-1] / A[0]:.3g}; {time.perf_counter() - t0:.0f} s")
     return Pc, Pc3, rows
 
 
