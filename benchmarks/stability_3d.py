@@ -54,7 +54,7 @@ GORE_MIN_DEG = 1.5
 
 # --- the revolved mesh -------------------------------------------------------------------------
 def gore_layout(sec, petals, per_petal=2, gore_min_deg=GORE_MIN_DEG):
-    """The quarter's sector boundaries of a petal sheet cut as moldgen.outline does: gores
+    """The quarter's sector boundaries of a petal sheet cut as moldgen.fabrication.outline does: gores
     centred on the petal boundaries 2 pi k / N (0, 45 and 90 deg for N = 8: on both mirror
     planes), petals centred between. Returns (theta_j(r) for j = 0..S, the gore columns): a
     gore column is [c - d(r), c + d(r)] about a gore centre c (half of it at 0 and pi/2),

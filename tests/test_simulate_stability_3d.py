@@ -51,7 +51,7 @@ def test_3d_model_tangent_and_volume(petals):
 
 def test_3d_petal_sheet_layout():
     """The 8 petals' gores lie on the quarter's mirror planes (0 and 90 deg) and at 45 deg, as
-    moldgen.outline cuts them; the membrane is missing only there, beyond the root radius."""
+    moldgen.fabrication.outline cuts them; the membrane is missing only there, beyond the root radius."""
     import math
 
     import stability_3d as b
