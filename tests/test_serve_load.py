@@ -88,7 +88,9 @@ def _load(tmp_path: Path, n_predict: int, n_build: int, workers: int) -> None:
             return kind, i, status, data
         with ThreadPoolExecutor(workers) as ex:
             answers = list(ex.map(one, jobs))
-        assert [p.name for p in tmp.iterdir()] == []  # no build directory left behind
+        # no build directory left behind (the served requests' forkserver keeps its socket
+        # folder, pymp-*, until the server stops: checked below)
+        assert [p.name for p in tmp.iterdir() if not p.name.startswith("pymp-")] == []
     for kind, i, status, data in answers:
         assert status == 200, (kind, i)
         if kind == "predict":
