@@ -56,7 +56,7 @@ TARGET_SOLVE_S, TARGET_PROCESS_S, TARGET_SWEEP_S = 0.7, 1.5, 4.0
 
 _PROBE = r"""
 import json, sys, dataclasses, time
-from moldgen.spec import load_template
+from moldgen.spec.designspec import load_template
 from moldgen.simulate.run import simulate
 spec = dataclasses.replace(load_template("swimmer"), strain_limiter=sys.argv[1])
 h = float(sys.argv[2])
@@ -111,7 +111,8 @@ def kernels(spec, rounds: int = 7) -> list[list[str]]:
     (qdldl's numeric LDL^T refactorisation against SuperLU's LU with the reused ordering)."""
     import numpy as np
 
-    from moldgen.simulate import fe
+    from moldgen.simulate import forms
+    from moldgen.simulate.newton import newton
     from moldgen.simulate.run import build_model, simulate
     from moldgen.simulate.section import mesh_section, section_from_spec
 
@@ -119,12 +120,12 @@ def kernels(spec, rounds: int = 7) -> list[list[str]]:
     msh = mesh_section(sec, 1.0)
     model = build_model(sec, msh, simulate(spec, volumes=[4.0]).material)
     x = np.zeros(model.nu + model.np_)
-    x, P, _ = fe.newton(model, x, 2.0, rtol=1e-8, max_iter=25)
+    x, P, _ = newton(model, x, 2.0, rtol=1e-8, max_iter=25)
     u = x[: model.nu]
     pq = np.einsum("ieq,ie->eq", model._N, x[model.nu:][model._ep])
     F5, F = model._F5(u), model._F(u)
     mat = model.material
-    idx = tuple(np.array(v) for v in zip(*fe._COMP))
+    idx = tuple(np.array(v) for v in zip(*forms._COMP))
 
     def general():
         Pg, Ag, _, _ = mat.stress_tangent(F, model.c, pq)
@@ -358,7 +359,7 @@ def felupe_side_by_side(pressure: float, h: float, increments: int = 8,
     gauge pressure ``pressure``: the same node grid as 9-node quads, follower pressure on the
     channel walls (the faces of the removed channel quads), u_z = 0 at the inner bottom
     corner, u_r = 0 on the axis; phi from the rim face's end nodes and the dome height from
-    the bottom face, as moldgen.simulate.run.measure takes them. ``former``: also the run as
+    the bottom face, as moldgen.simulate.state.measure takes them. ``former``: also the run as
     this benchmark made it before (points as (r, z), which felupe reads as (axial, radial):
     the section revolved about its bottom face's line z = 0 instead of the axis r = 0)."""
     fem = _felupe()
@@ -369,7 +370,7 @@ def felupe_side_by_side(pressure: float, h: float, increments: int = 8,
     from moldgen.simulate.material import material
     from moldgen.simulate.run import simulate
     from moldgen.simulate.section import mesh_section, section_from_spec
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = dataclasses.replace(load_template("swimmer"), strain_limiter="none")
     sec = section_from_spec(spec)
@@ -484,7 +485,7 @@ def main() -> None:
     ap.add_argument("--no-felupe", action="store_true")
     args = ap.parse_args()
     from moldgen import constants as C
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = load_template("swimmer")
     print(machine())

@@ -7,7 +7,7 @@ For swimmer, adhesion and gripper (all their default parts) and chord tolerances
 
 * CSG time -- the part builders (``moldgen.geometry``: moulds, assistor, fins);
 * export + check time -- what ``moldgen build`` does after the CSG: float32 mesh, every mesh
-  check, binary STL bytes, STL re-read and checks (``moldgen.build._finish``), 3MF write and
+  check, binary STL bytes, STL re-read and checks (``moldgen._buildparts.finish``), 3MF write and
   re-read (both: minimum of 5 rounds, each round running every template and tolerance once);
 * triangles (all parts, one of each) and file size (STLs + 3MF);
 * errors against the exact geometry: cast volume of each mould against the analytic
@@ -40,7 +40,7 @@ TEMPLATES = ("swimmer", "adhesion", "gripper")
 
 
 def template_spec(name: str, tol: float):
-    from moldgen.spec import load_template
+    from moldgen.spec.designspec import load_template
 
     spec = load_template(name)
     # draft 0: the deviations measured are those of vertical walls from their true curves
@@ -71,8 +71,8 @@ def build_parts(spec, lay, parts):
 
 
 def export_and_check(built):
-    from moldgen import build as B
-    from moldgen import export
+    from moldgen._buildparts import finish
+    from moldgen.files import export
 
     from moldgen.geometry import fins
 
@@ -80,7 +80,7 @@ def export_and_check(built):
     for p, (_, solid, _) in built.items():
         # genus: the top mould's pin bore through its wall, the fins' keying holes
         genus = {"top": 1, "fins": len(fins.key_holes(SPECS[-1]))}.get(p, 0) if SPECS else 0
-        res, files = B._finish(solid, p, time.perf_counter(), genus=genus)
+        res, files = finish(solid, p, time.perf_counter(), genus=genus)
         fin[p] = {"vertices": res.vertices, "faces": res.faces, "stats": res.stats, **files}
     data = export.threemf_bytes([(built[p][0], f["vertices"], f["faces"], (0.0, 0.0))
                                  for p, f in fin.items()])
@@ -126,10 +126,10 @@ def rib_deviation(lay) -> float:
     from scipy.spatial import cKDTree
 
     from moldgen import constants as C
-    from moldgen.geometry import layout as L
+    from moldgen.geometry import sweep as S
 
-    sec = L.rib_sections(lay, embed=C.CSG_OVERLAP_MM)
-    n_sp = len(L._spiral_params(lay))
+    sec = S.rib_sections(lay, embed=C.CSG_OVERLAP_MM)
+    n_sp = len(S._spiral_params(lay))
     s = sec[:n_sp]  # (n, 4, 3) spiral sections only
     pts = [s[:, j, :2] for j in range(4)]
     pts += [0.5 * (s[1:, j, :2] + s[:-1, j, :2]) for j in range(4)]
@@ -326,7 +326,7 @@ def main(argv=None) -> int:
     ap.add_argument("--svg", default=str(REPO / "docs" / "tessellation.svg"))
     args = ap.parse_args(argv)
     from moldgen import constants as C
-    from moldgen.spec import DEFAULT_CHORD_TOL_MM
+    from moldgen.spec.designspec import DEFAULT_CHORD_TOL_MM
 
     t0 = time.perf_counter()
     rows = sweep(args.quick)

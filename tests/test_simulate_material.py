@@ -12,9 +12,12 @@ import pytest
 from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.simulate.fit import FAMILIES, band_errors, fit, fit_constrained
+from moldgen.simulate.constitutive_axi import AXI_COMP
+from moldgen.simulate.hyperelastic import Material
 from moldgen.simulate.material import (DEFAULT_MATERIAL, ECOFLEX_0050_FITS, ECOFLEX_0050_NH_MU_KPA,
-                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, AXI_COMP, Material,
-                                       load_material, material, stress_tangent, to_toml)
+                                       ECOFLEX_0050_YEOH_KPA, MATERIALS, load_material, material,
+                                       stress_tangent)
+from moldgen.simulate.material_file import to_toml
 
 DATA = Path(__file__).parent / "data" / "ecoflex_0050_uniaxial.csv"
 
@@ -389,7 +392,7 @@ def _yeoh_0_1(F, c, p):
 
 def _small_run(mat, volumes=(0.5, 1.0)):
     from moldgen.simulate.run import simulate
-    from moldgen.spec import DesignSpec
+    from moldgen.spec.designspec import DesignSpec
 
     # the paper's construction: its 1 mm floor stretches ~10 % by 1 mL (with the sheet, ~3 %)
     return simulate(DesignSpec(R=20, strain_limiter="none"), volumes=list(volumes), h=1.5,

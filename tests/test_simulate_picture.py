@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from moldgen.simulate import output
-from moldgen.simulate.run import boundary_loops, simulate
+from moldgen.simulate.run import simulate
+from moldgen.simulate.state import boundary_loops
 from moldgen.simulate.section import mesh_section
-from moldgen.spec import DesignSpec
+from moldgen.spec.designspec import DesignSpec
 
 SVG = "{http://www.w3.org/2000/svg}"
 

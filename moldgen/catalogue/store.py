@@ -44,10 +44,10 @@ class CatalogueError(MoldgenError):
 
 def write_files(directory: str | os.PathLike,
                 files: Mapping[str, str | bytes | Iterable[str]]) -> None:
-    """Write text/bytes files into ``directory`` atomically, together (moldgen.export.Staging:
+    """Write text/bytes files into ``directory`` atomically, together (moldgen.files.export.Staging:
     temp files, fsync, rename). A file may be given as an iterable of text pieces, written
     as they come (the catalogue's index, row by row)."""
-    from moldgen import export
+    from moldgen.files import export
 
     with export.Staging(directory) as st:
         for name, data in files.items():
@@ -65,7 +65,7 @@ def dumps(obj: Any) -> str:
 
 def dumps_line(obj: Any) -> bytes:
     """``obj`` as one line of compact JSON (newline-terminated bytes): the catalogue's row
-    spool (:class:`moldgen.catalogue.run.RowStore`); read back, it dumps as :func:`dumps` of
+    spool (:class:`moldgen.catalogue.result.RowStore`); read back, it dumps as :func:`dumps` of
     ``obj`` does."""
     return (json.dumps(obj, separators=(",", ":"), default=_json_default) + "\n").encode()
 
@@ -121,7 +121,7 @@ def clean_stale(root: str | os.PathLike) -> list[str]:
     lock of its temp dir.
     """
     removed = []
-    # index files staged by a run killed while writing them (moldgen.export.Staging names)
+    # index files staged by a run killed while writing them (moldgen.files.export.Staging names)
     for p in Path(root).glob(".index.*.tmp"):
         p.unlink(missing_ok=True)
         removed.append(p.name)
@@ -163,8 +163,8 @@ def check_design(root: str | os.PathLike, did: str, parts: Sequence[str] | str |
     this design (its spec digest is the id) and every file of the build's manifest (the
     report's ``files``, the same test ``moldgen build`` makes) has its recorded sha256.
     """
-    from moldgen.build import manifest_intact, read_report
-    from moldgen.parts import PART_KEYS, normalize_formats
+    from moldgen.result import manifest_intact, read_report
+    from moldgen.files.parts import PART_KEYS, normalize_formats
 
     d = Path(root) / did
     try:
@@ -204,11 +204,11 @@ class _AnyDesign:
 
 
 def requested_parts(parts: Sequence[str] | str | None) -> list[str] | None:
-    """The requested parts as canonical short names (``moldgen.parts``' convention), or None
+    """The requested parts as canonical short names (``moldgen.files.parts``' convention), or None
     for each design's defaults; SpecError for a name that is not a part."""
     if parts is None:
         return None
-    from moldgen.parts import normalize_parts
+    from moldgen.files.parts import normalize_parts
 
     return normalize_parts(parts, _AnyDesign())
 

@@ -6,7 +6,7 @@ base, as ``--template`` is for the CLI):
 - ``GET /``: the page; ``GET /static/...``: its script, style and the vendored three.js.
 - ``GET /openapi.json``: this API as OpenAPI 3.0, from the same field metadata
   (:mod:`moldgen.serve.openapi`).
-- ``GET /api/schema``: every DesignSpec field (:func:`moldgen.schema.spec_schema`), the
+- ``GET /api/schema``: every DesignSpec field (:func:`moldgen.spec.schema.spec_schema`), the
   templates' fields, the part and picture names.
 - ``POST /api/predict``: ``moldgen predict --json``'s object (the as-built prediction).
 - ``POST /api/build``: a zip of the files ``moldgen build`` writes (``<name>/...``).
@@ -203,7 +203,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         return meshes.get(spec.digest(version), make)
 
     async def parts(request: Request) -> JSONResponse:
-        from moldgen.parts import PART_KEYS, default_parts
+        from moldgen.files.parts import PART_KEYS, default_parts
 
         spec = query_spec(request)
         return JSONResponse({"name": spec.name, "parts": [
@@ -327,9 +327,9 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
 
 
 def _schema() -> dict:
-    from moldgen.parts import PART_KEYS
-    from moldgen.schema import spec_schema
-    from moldgen.spec import TEMPLATES, load_toml, template_path
+    from moldgen.files.parts import PART_KEYS
+    from moldgen.spec.schema import spec_schema
+    from moldgen.spec.designspec import TEMPLATES, load_toml, template_path
 
     fields = []
     for f in spec_schema():

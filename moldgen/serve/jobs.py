@@ -44,8 +44,8 @@ FE_CONCURRENCY = 2
 #: minute; past this the run is stopped and reports the limit as its error.
 SIMULATE_DEADLINE_S = 600.0
 #: What the served-request workers' forkserver imports once (each worker is forked ready).
-PRELOAD = ["moldgen.simulate.run", "moldgen.serve.jobs", "moldgen.prediction", "moldgen.preview",
-           "moldgen.build", "moldgen.cli.predict"]
+PRELOAD = ["moldgen.simulate.run", "moldgen.serve.jobs", "moldgen.prediction",
+           "moldgen.fabrication.preview", "moldgen.build"]
 
 
 class Busy(MoldgenError):
@@ -77,15 +77,14 @@ def as_built(spec, progress: Callable[[float], None] | None = None) -> dict:
 def predict_json(spec) -> dict:
     """What ``moldgen predict --json`` prints: the moulds as built (the section FE) and the
     plate block (moldgen.prediction)."""
-    from moldgen.cli.predict import _json
     from moldgen.prediction import predict
 
-    return _json(predict(spec))
+    return predict(spec).to_json()
 
 
 def preview_svgs(spec) -> list[bytes]:
     """The build's ``--preview`` pictures (layout, profile: the as-built FE's dome)."""
-    from moldgen.preview import preview_files
+    from moldgen.fabrication.preview import preview_files
 
     return list(preview_files(spec).values())
 
@@ -93,7 +92,7 @@ def preview_svgs(spec) -> list[bytes]:
 def build_zip(req, tmp_dir: str | None) -> bytes:
     """``build_design(spec, options, out=fresh dir)``: the files ``moldgen build`` writes,
     zipped (``<name>/...``), the directory removed. (A worker process of its own: the
-    process umask that moldgen.export sets and restores is this build's alone.)"""
+    process umask that moldgen.files.export sets and restores is this build's alone.)"""
     import io
     import tempfile
     import zipfile
