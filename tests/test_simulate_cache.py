@@ -125,3 +125,12 @@ def test_profile_simulated_and_catalogue_worker_use_it(counted, tmp_path, monkey
     r1 = worker._simulate_one(spec, work, opts)
     r2 = worker._simulate_one(spec, work, opts)
     assert len(counted) == 2 and r1 == r2
+
+
+@pytest.mark.parametrize("value", ["", "  "])
+def test_empty_cache_dir_is_the_default_not_the_current_directory(monkeypatch, tmp_path, value):
+    """``MOLDGEN_CACHE_DIR=`` (empty) reads as unset: the user cache folder, never ``Path('')``
+    (the current directory, where a stray cache file was found in a checkout's root)."""
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", value)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.cache_dir() == tmp_path / "xdg" / "moldgen" / "simulate"

@@ -56,9 +56,10 @@ _OFF = ("off", "0", "none", "no", "false")
 
 
 def cache_dir() -> Path | None:
-    """The cache folder (None: caching is off)."""
+    """The cache folder (None: caching is off). An empty ``MOLDGEN_CACHE_DIR`` is unset (it
+    would otherwise be the current directory, which a cache file must never land in)."""
     env = os.environ.get("MOLDGEN_CACHE_DIR")
-    if env is not None:
+    if env is not None and env.strip():
         if env.strip().lower() in _OFF:
             return None
         return Path(env).expanduser()
