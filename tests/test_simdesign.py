@@ -157,3 +157,23 @@ def test_design_default_is_as_built_at_a_pressure(fresh_cache):
     got = simulate(spec, pressures=[12.0]).steps[-1]
     assert got.pressure_kpa == pytest.approx(12.0)
     assert abs(got.phi_deg - target) <= 0.5
+
+
+def test_a_design_that_folds_before_the_load_is_no_answer(fresh_cache):
+    """Past the first critical point of a harmonic the axisymmetric phi describes a shape the
+    actuator does not take (issue 24): the search counts no such design, and the refusal says
+    the moulds stop doming there. The R = 20 mm disk with a whole sheet leaves the dome below
+    8 kPa over the theta range (checked independently at both range ends, no cache)."""
+    base = DesignSpec(R=20.0, theta=-1.5, sheet_petals=0)
+    lo, hi = SIM_THETA_RANGE_DEG
+    for t in (lo, hi):
+        sim = run.simulate(dataclasses.replace(base, theta=t, name=""), h=COARSE,
+                           pressures=[8.0])
+        first = sim.stability["first"]
+        assert sim.stopped is None and first is not None and first["pressure_kpa"] <= 8.0
+    with pytest.raises(UnreachableTarget) as ei:
+        find_design_by_simulation(base, target=2.5, at_pressure=8.0, h=FINE, coarse_h=COARSE,
+                                  envelope=False)
+    msg = str(ei.value)
+    assert "stop doming before 8 kPa" in msg and "bifurcation (n = " in msg, msg
+    assert "no longer a dome" in msg

@@ -161,7 +161,16 @@ def _unreachable(base, spec, target, load, free, stages, h, extra="") -> Unreach
                         if spec.strain_limiter != "none" else ""))
     limits = [(e.x, e.limit) for st in stages for _, e in st.points
               if e.phi_deg is None and e.limit]
-    if load.kind == "pressure" and limits:
+    folds = [(x, why) for x, why in limits if why.startswith("bifurcation")]
+    if folds:
+        x, why = folds[0]
+        parts.append(f"; the moulds as built stop doming before {load.label} ("
+                     f"{PARAMETERS[stages[0].name][0] if stages else 'theta'} = {x:g}: "
+                     f"{why.split(':')[0]}; beyond it the shape is no longer a dome): a lower "
+                     "--at-pressure / --working-pressure would keep it one (the sheet's petal "
+                     "count moves the fold by about 1 %, a whole sheet brings it down to a few "
+                     "kPa: docs/simulate-validation.md, section 6)")
+    elif load.kind == "pressure" and limits:
         x, why = limits[0]
         parts.append(f"; the moulds as built do not reach {load.label} ({why.split(':')[0]} at "
                      f"{PARAMETERS[stages[0].name][0] if stages else 'theta'} = {x:g}: "

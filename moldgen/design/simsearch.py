@@ -53,9 +53,10 @@ class FESearch:
             reached = (st is not None and sim.stopped is None and
                        abs((st.input_volume_ml if self.load.kind == "volume"
                             else st.pressure_kpa) - self.load.value) < 1e-9)
-            ev = Evaluation(name, x, h, st.phi_deg if reached else None,
+            folds = _folds_before(sim, self.load) if reached else None
+            ev = Evaluation(name, x, h, st.phi_deg if reached and not folds else None,
                             st.pressure_kpa if st else None, st.input_volume_ml if st else None,
-                            None if reached else (sim.stopped or "load not reached"),
+                            folds if reached else (sim.stopped or "load not reached"),
                             time.perf_counter() - t0)
         self.evaluations.append(ev)
         if self.log:
@@ -63,6 +64,22 @@ class FESearch:
             self.log(f"  {name} = {x:.4g} {PARAMETERS[name][1]}, mesh {h:g} mm: {val} "
                      f"({ev.elapsed_s:.1f} s)")
         return ev
+
+
+def _folds_before(sim, load: Load) -> str | None:
+    """Why the run's last state is no dome: the first critical point of a harmonic n >= 1
+    (the run's stability scan, moldgen.simulate.bifurcation) at or below the load, where the
+    as-built verdict's envelope ends too -- past it the axisymmetric phi describes a shape the
+    actuator does not take (issue 24). None if the state at the load is still a dome."""
+    first = (sim.stability or {}).get("first")
+    if not first:
+        return None
+    at = first["input_volume_ml"] if load.kind == "volume" else first["pressure_kpa"]
+    if at > load.value:
+        return None
+    return (f"bifurcation (n = {first['n']}) at P = {first['pressure_kpa']:.4g} kPa, V_in = "
+            f"{first['input_volume_ml']:.4g} mL: the disk leaves the dome (folds) before "
+            f"{load.label}")
 
 
 def _round(name: str, x: float, lo: float, hi: float) -> float:
