@@ -52,6 +52,25 @@ TEXT = tuple(f for f in FIELDS if f.metadata.get("range") is None)
 #: Values that are valid but cost seconds per case (the FE tiers inside predict): only the slow
 #: profile draws them.
 EXPENSIVE = {"model": ("large", "fe"), "profile": ("simulated",)}
+#: Every predict runs the as-built section FE, whose cost grows with the section's area R (h_s +
+#: h_f) on its 1.5 mm mesh: measured 42 s (1.9 GB traced) for R = 1000 mm and 22 s for h_s =
+#: 100 mm, against ~1 s for the templates (~400 mm^2). A case over this area gets the
+#: expensive limit.
+LARGE_SECTION_MM2 = 3000.0
+
+
+def is_expensive(changes: dict) -> bool:
+    """A case whose own cost is minutes, not a hang: the FE tiers inside predict, or a section
+    far larger than the templates' (its as-built FE; see LARGE_SECTION_MM2)."""
+    if any(changes.get(k) in v for k, v in EXPENSIVE.items()):
+        return True
+    base = DesignSpec()
+    try:
+        area = float(changes.get("R", base.R)) * (float(changes.get("h_s", base.h_s))
+                                                   + float(changes.get("h_f", base.h_f)))
+    except (TypeError, ValueError, OverflowError):
+        return False
+    return math.isfinite(area) and area > LARGE_SECTION_MM2
 SLOW = os.environ.get("HYPOTHESIS_PROFILE") == "slow"
 
 

@@ -48,7 +48,7 @@ def test_predict_takes_any_spec_or_names_the_parameter(changes, template):
     with _sandbox() as tmp:
         args = ["predict", *(["--template", template] if template else []),
                 *F.cli_args(changes)]
-        expensive = any(changes.get(k) in v for k, v in F.EXPENSIVE.items())
+        expensive = F.is_expensive(changes)
         o = F.run_cli("cli predict", args, Path(tmp), outs=(),
                       time_limit_s=F.EXPENSIVE_TIME_LIMIT_S if expensive else None)
     _expect_named(o, changes)

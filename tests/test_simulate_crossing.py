@@ -74,3 +74,42 @@ def test_the_section_mesh_unloaded_is_simple():
         msh = mesh_section(section_from_spec(DesignSpec(R=38.0, **kw)), 1.5)
         loops = outline(msh.p, boundary_loops(msh.t))
         assert first_crossing(loops) is None and _brute(loops) == 0
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_sweep_pairs_are_the_overlapping_pairs_in_triu_order(seed):
+    """The sweep's candidate pairs are exactly the pairs i < j of np.triu_indices whose
+    r-intervals overlap, in the same order (so the first crossing reported is the one the
+    all-pairs test found), including ties and degenerate (zero-length) intervals."""
+    from moldgen.simulate.crossing import _overlapping_in_r
+
+    rng = np.random.default_rng(seed)
+    n = 300
+    lo = np.round(rng.uniform(0, 50, n), 1)
+    hi = lo + np.where(rng.random(n) < 0.2, 0.0, np.round(rng.exponential(2.0, n), 1))
+    i, j = np.triu_indices(n, 1)
+    keep = (lo[i] <= hi[j]) & (lo[j] <= hi[i])
+    si, sj = _overlapping_in_r(lo, hi)
+    assert np.array_equal(si, i[keep]) and np.array_equal(sj, j[keep])
+
+
+def test_a_long_section_outline_is_checked_in_little_memory():
+    """R = 1000 mm: the unloaded section's boundary (thousands of segments) is simple, and
+    the check's peak allocation stays far below the all-pairs test's (18e6 pairs)."""
+    import tracemalloc
+
+    from moldgen.simulate.section import mesh_section, section_from_spec
+    from moldgen.simulate.state import boundary_loops, outline
+    from moldgen.spec.designspec import DesignSpec
+
+    sec = section_from_spec(DesignSpec(R=1000.0))
+    msh = mesh_section(sec, 1.5)
+    loops = outline(msh.p, boundary_loops(msh.t))
+    n = sum(len(r) for r, _ in loops)
+    assert n > 3000
+    tracemalloc.start()
+    assert first_crossing(loops) is None
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # the all-pairs index arrays alone: n (n - 1) / 2 pairs x 2 x 8 bytes
+    assert peak < 0.05 * n * (n - 1) / 2 * 16, (n, peak)

@@ -189,8 +189,9 @@ def _call(target: str, args: tuple, conn) -> None:
 class Bounded:
     """Computations of served requests, each in a worker process with a deadline.
 
-    :meth:`run` waits for a slot (of ``slots``), forks a worker, and waits for its answer
-    until the deadline; then the worker is killed and :class:`TooSlow` raised. The worker is
+    :meth:`run` waits for a slot (of ``slots``) up to the deadline (else :class:`Busy`, 429),
+    forks a worker, and waits for its answer until the deadline, counted from the worker's
+    start; then the worker is killed and :class:`TooSlow` raised (422). The worker is
     joined on every path (answer, refusal, deadline, an exception here), so no process or
     thread outlives the request.
     """
@@ -201,10 +202,12 @@ class Bounded:
     def run(self, what: str, target: str, args: tuple, deadline_s: float,
             slots: threading.Semaphore | None = None, cli: str = "moldgen predict"):
         slots = slots or self.slots
-        end = time.monotonic() + deadline_s
         if not slots.acquire(timeout=deadline_s):
             raise Busy(f"{what}: the server's computations are all busy (for {deadline_s:g} s); "
                        "try again")
+        # the deadline bounds the computation, from its start: a request that waited for a
+        # slot is not answered "too slow" for the others' time (that is 429's "busy")
+        end = time.monotonic() + deadline_s
         try:
             parent, child = _context().Pipe(duplex=False)
             proc = _context().Process(target=_call, args=(target, args, child), daemon=True)

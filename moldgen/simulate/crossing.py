@@ -9,8 +9,6 @@ trustworthy answer, so the continuation stops before it (moldgen.simulate.run).
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 
 #: crossings closer than this fraction of a segment to its ends are its neighbours' shared
@@ -30,9 +28,9 @@ def first_crossing(outline) -> tuple[float, float] | None:
     seg = np.concatenate(ends)                       # (n, 2, 2): start, end
     a, d = seg[:, 0], seg[:, 1] - seg[:, 0]
     lo, hi = seg.min(axis=1), seg.max(axis=1)
-    i, j = _pairs(len(seg))
+    i, j = _overlapping_in_r(lo[:, 0], hi[:, 0])
     # bounding boxes first (cheap), then the exact test on the pairs whose boxes overlap
-    near = np.all((lo[i] <= hi[j]) & (lo[j] <= hi[i]), axis=1)
+    near = (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
     i, j = i[near], j[near]
     if not len(i):
         return None
@@ -51,7 +49,19 @@ def first_crossing(outline) -> tuple[float, float] | None:
     return float(r), float(z)
 
 
-@lru_cache(maxsize=8)
-def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The index pairs i < j of n segments (the mesh's boundary count does not change)."""
-    return np.triu_indices(n, 1)
+def _overlapping_in_r(lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs i < j of the segments whose r-intervals [lo, hi] overlap, in the order
+    of ``np.triu_indices`` (row by row), by a sweep over the intervals sorted by their start:
+    O(n log n + pairs) in time and memory, where all n (n - 1) / 2 pairs of a long section's
+    boundary (R = 1000 mm: ~6000 segments, 18e6 pairs, over 3 GB with their bounding boxes)
+    would not fit."""
+    n = len(lo)
+    order = np.argsort(lo, kind="stable")
+    stop = np.searchsorted(lo[order], hi[order], side="right")   # candidates: p+1 .. stop-1
+    count = np.maximum(stop - np.arange(1, n + 1), 0)
+    first = np.repeat(np.arange(n), count)
+    second = first + 1 + np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    x, y = order[first], order[second]
+    i, j = np.minimum(x, y), np.maximum(x, y)
+    k = np.argsort(i.astype(np.int64) * n + j, kind="stable")
+    return i[k], j[k]

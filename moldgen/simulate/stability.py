@@ -62,6 +62,9 @@ from moldgen.simulate.spectrum import (factor_inertia, inertia, lowest_eigenvalu
                                        nearest_eigenvalue)
 from moldgen.simulate.stability_const import COS_COMP, HARMONICS, SIN_COMP  # noqa: F401
 
+#: Memory kept for the harmonics' strain-displacement arrays (MB; see Harmonic._cached).
+B_CACHE_MB = 400.0
+
 __all__ = ["COS_COMP", "HARMONICS", "SIN_COMP", "Harmonic", "factor_inertia", "inertia",
            "lowest_eigenvalue", "nearest_eigenvalue", "petal_hoop_factor"]
 
@@ -107,12 +110,28 @@ class Harmonic(WallAndSheet):
         self._ldl = {}
 
     # --- strain-displacement of harmonic n ------------------------------------------------
+    def _cached(self, key, make):
+        """``make()``, kept in ``_Bcache`` (most recent last) while the kept arrays fit in
+        B_CACHE_MB: every harmonic's B's on a template's section (a few MB each, reused at
+        every state the scan tests), only the latest on a long one (R = 1000 mm: ~0.7 GB per
+        harmonic, which kept for n = 1-4 took the run's peak past 3 GB)."""
+        if key in self._Bcache:
+            value = self._Bcache.pop(key)
+        else:
+            value = make()
+        self._Bcache[key] = value
+
+        def nbytes(v):
+            return v.nbytes if isinstance(v, np.ndarray) else sum(nbytes(u) for u in v)
+
+        while len(self._Bcache) > 1 and sum(map(nbytes, self._Bcache.values())) > \
+                B_CACHE_MB * 1e6:
+            del self._Bcache[next(iter(self._Bcache))]
+        return value
+
     def _B(self, n: int):
         """(18, 5, e, q) cos-group and (18, 4, e, q) sin-group dF of the local dofs."""
-        if n in self._Bcache:
-            return self._Bcache[n]
-        self._Bcache[n] = self._make_B(n)
-        return self._Bcache[n]
+        return self._cached(n, lambda: self._make_B(n))
 
     def _make_B(self, n: int):
         phi, dphi, R = self._phi, self._dphi, self._R
@@ -137,18 +156,18 @@ class Harmonic(WallAndSheet):
     def _Bt(self, n: int):
         """The B's of harmonic n in the batched layouts: (e, q, k, 18) and, weighted by the
         quadrature, (e, 18, q k); and the cos group's (18, 5, e, q)."""
-        key = ("t", n)
-        if key not in self._Bcache:
+        def make():
             w = self.model._dxr
             ne, nq = w.shape
             Bt, Bwt = [], []
-            for B, k in zip(self._B(n), (5, 4)):
-                b = np.ascontiguousarray(B.transpose(2, 3, 1, 0))
+            B = self._B(n)
+            for Bk, k in zip(B, (5, 4)):
+                b = np.ascontiguousarray(Bk.transpose(2, 3, 1, 0))
                 Bt.append(b)
                 Bwt.append(np.ascontiguousarray(
                     (b * w[:, :, None, None]).reshape(ne, nq * k, 18).transpose(0, 2, 1)))
-            self._Bcache[key] = (Bt, Bwt, self._B(n)[0])
-        return self._Bcache[key]
+            return (Bt, Bwt, B[0])
+        return self._cached(("t", n), make)
 
     def _blocks(self, x):
         """The material tangent's cos block A5 (5, 5, e, q), sin block (4, 4, e, q) and cof's
