@@ -23,8 +23,11 @@ critical pressure on the same section grid (moldgen.simulate.bifurcation, pressu
 sheet explicitly: the quarter's sectors follow the cut outline (:func:`gore_layout`: gores on
 the petal boundaries 2 pi k / N, i.e. on both mirror planes and at 45 deg for N = 8), the
 membrane absent in the gore columns beyond the root radius. Pressure control marches in
-``--steps`` steps, cutting a step in half when Newton (with a backtracking line search) does
-not converge within ``--max-iter`` iterations. The 8-fold pattern keeps the quarter valid:
+``--steps`` steps (``--grow``: lengthened after quick convergence), cutting a step in half when
+Newton does not converge within ``--max-iter`` iterations. The petal sheet's run (docs/
+benchmarks.md): ``--petals 8 --petal-sectors 1 --steps 48 --max-iter 15 --accept 3e-3
+--grow 1.5 --max-step 1.5`` (no line search: the flat stiff sheet's first Newton step raises
+the residual ~500x and is right; a backtracking search on the residual norm crawls). The 8-fold pattern keeps the quarter valid:
 the primary path holds n = 0, 8, 16, ... (cancelled by the rim amplitude), n = 2 couples with
 n = 6, 10, ... only and stays a degenerate pair (no preferred phase against the petals).
 """
@@ -53,7 +56,7 @@ GORE_MIN_DEG = 1.5
 
 
 # --- the revolved mesh -------------------------------------------------------------------------
-def gore_layout(sec, petals, per_petal=2, gore_min_deg=GORE_MIN_DEG):
+def gore_layout(sec, petals, per_petal=2, gore_min_deg=GORE_MIN_DEG, taper=True):
     """The quarter's sector boundaries of a petal sheet cut as moldgen.fabrication.outline does: gores
     centred on the petal boundaries 2 pi k / N (0, 45 and 90 deg for N = 8: on both mirror
     planes), petals centred between. Returns (theta_j(r) for j = 0..S, the gore columns): a
@@ -68,12 +71,17 @@ def gore_layout(sec, petals, per_petal=2, gore_min_deg=GORE_MIN_DEG):
     r0, R = sec.sheet_petal_radius, sec.R
     dmin = math.radians(gore_min_deg)
 
+    step = 2.0 * math.pi / petals
+    d_axis = 0.25 * step if taper else dmin
+
     def half(r):
         r = np.asarray(r, dtype=float)
         w = np.array([petal_gore_width(float(x), r0, R, petals) for x in r.ravel()])
-        return np.maximum(0.5 * w.reshape(r.shape) / np.maximum(r, 1e-9), dmin)
+        d = np.maximum(0.5 * w.reshape(r.shape) / np.maximum(r, 1e-9), dmin)
+        # inside the root the sheet is whole: the column's lines only shape the mesh, so
+        # they open linearly to d_axis at the axis (no sliver hexahedra 0.01 mm wide there)
+        return np.where(r < r0, dmin + (d_axis - dmin) * np.clip(1.0 - r / r0, 0.0, 1.0), d)
 
-    step = 2.0 * math.pi / petals
     k_last = petals // 4                     # gore centres k step, k = 0 .. k_last (pi / 2)
     bounds, gore_cols = [(0.0, 0.0, None)], []
     for k in range(k_last):
@@ -414,8 +422,13 @@ def _solve(K, b):
     return splu(K).solve(b)
 
 
-def newton(model, x, P, tol=1e-8, max_iter=40, line_search=0):
-    ref = None
+def newton(model, x, P, tol=1e-8, max_iter=40, line_search=0, accept=None):
+    """Newton at pressure P from x: converged when the residual falls by tol; with ``accept``
+    also when it has fallen by ``accept`` and the rim amplitude changed by < 1e-5 of itself
+    in the last iteration (the petal sheet: the stiff taut sheet next to the gore columns
+    keeps Newton from its quadratic phase for many iterations at ~1e-3 of the first residual
+    while the amplitude has settled)."""
+    ref, a_old = None, None
     for it in range(max_iter):
         R, K = model.assemble(x, P)
         res = np.linalg.norm(R[model.free])
@@ -424,6 +437,11 @@ def newton(model, x, P, tol=1e-8, max_iter=40, line_search=0):
         ref = res if ref is None else ref
         if it and res <= tol * max(ref, 1.0):
             return x, it
+        a_new = model.amplitude(x[: model.nu])
+        if (accept and it and res <= accept * ref
+                and abs(a_new - a_old) <= 1e-5 * abs(a_new)):
+            return x, it
+        a_old = a_new
         dx = np.zeros_like(x)
         dx[model.free] = _solve(K, -R[model.free])
         if not line_search:
@@ -442,11 +460,15 @@ def newton(model, x, P, tol=1e-8, max_iter=40, line_search=0):
     raise RuntimeError(f"no convergence at P = {P} (residual {res:.3g})")
 
 
-def march(model, pmax, steps, max_iter=12, min_step=None, log=print):
+def march(model, pmax, steps, max_iter=25, min_step=None, line_search=0, accept=None,
+          grow=None, max_step=None, log=print):
     """Pressure control from 0 to pmax: ``steps`` equal steps, each cut in half (down to
     min_step) when Newton fails to converge within max_iter iterations, the next state
     predicted by linear extrapolation of the last two. Returns [(P, amplitude, iterations)]
-    of every converged state and the pressure reached (pmax, or where the cutting gave up)."""
+    of every converged state and the pressure reached (pmax, or where the cutting gave up).
+    With ``grow``: a step that converged within 6 iterations makes the next ``grow`` times
+    longer (to max_step), a cut one shorter."""
+    t0 = time.perf_counter()
     targets = list(np.linspace(0.0, pmax, steps + 1)[1:])
     min_step = min_step if min_step is not None else pmax / steps / 64
     x, _ = newton(model, np.zeros(model.nu + model.np_), 0.0)
@@ -459,19 +481,25 @@ def march(model, pmax, steps, max_iter=12, min_step=None, log=print):
         dP = Pt - P
         guess = x if prev is None else x + (x - prev[1]) * (dP / (P - prev[0]))
         try:
-            xn, it = newton(model, guess, float(Pt), max_iter=max_iter, line_search=4)
+            xn, it = newton(model, guess, float(Pt), max_iter=max_iter,
+                            line_search=line_search, accept=accept)
         except (RuntimeError, np.linalg.LinAlgError, ValueError) as e:
             if dP <= min_step:
                 log(f"  stopped at P = {P:.4g} kPa: {e}", flush=True)
                 return rows, P
             targets.insert(0, P + 0.5 * dP)
+            step = 0.5 * dP
             log(f"  cut the step at P = {Pt:.4g} kPa to {0.5 * dP:.3g} kPa", flush=True)
             continue
         targets.pop(0)
         prev, x, P = (P, x), xn, Pt
+        if grow:
+            step = min(dP * (grow if it <= 6 else 1.0), max_step or pmax)
+            if P < pmax - 1e-12:
+                targets = [min(P + step, pmax)]
         rows.append((float(P), model.amplitude(x[: model.nu]), it))
-        log(f"  P = {P:.4g} kPa: a = {rows[-1][1]:.5g} mm ({it} Newton iterations)",
-            flush=True)
+        log(f"  P = {P:.4g} kPa: a = {rows[-1][1]:.5g} mm ({it} Newton iterations, "
+            f"{time.perf_counter() - t0:.0f} s)", flush=True)
     return rows, P
 
 
@@ -502,8 +530,21 @@ def main(argv=None):
                     help="the gore columns' least half angle, deg")
     ap.add_argument("--tau", type=float, default=1e-5)
     ap.add_argument("--steps", type=int, default=8)
-    ap.add_argument("--max-iter", type=int, default=12,
+    ap.add_argument("--max-iter", type=int, default=25,
                     help="Newton iterations before a step is cut in half")
+    ap.add_argument("--line-search", type=int, default=0,
+                    help="backtracking halvings a Newton step may take (0: full steps; the "
+                         "petal sheet's first correction raises the residual ~500x, a line "
+                         "search on its norm then crawls)")
+    ap.add_argument("--accept", type=float, default=None,
+                    help="also accept a Newton state whose residual fell by ACCEPT once the "
+                         "rim amplitude settles (< 1e-5 relative change)")
+    ap.add_argument("--grow", type=float, default=None,
+                    help="lengthen a step that converged within 6 iterations by GROW")
+    ap.add_argument("--max-step", type=float, default=None, help="with --grow, kPa")
+    ap.add_argument("--predicted", type=float, default=None,
+                    help="the section FE's n = 2 critical pressure, kPa, if known (skips "
+                         "its run)")
     ap.add_argument("--fit-from", type=float, default=0.3,
                     help="Southwell fit over P >= this fraction of the predicted P_c")
     ap.add_argument("--strain-limiter", default=None)
@@ -521,7 +562,8 @@ def main(argv=None):
     petals = sec.sheet_petals if sec.sheet_z is not None else 0
     mat = load_material("marechal-ogden2")
     t0 = time.perf_counter()
-    Pc, end = predicted(spec, a.h, *((30.0, 1.0) if petals else (6.0, 0.5)))
+    Pc, end = ((a.predicted, None) if a.predicted is not None
+               else predicted(spec, a.h, *((30.0, 1.0) if petals else (6.0, 0.5))))
     print(f"section FE, first n = 2 critical pressure (h = {a.h:g} mm): "
           + ("none" if Pc is None else f"{Pc:.4g} kPa")
           + (f"; its envelope ends at {end:.4g} kPa" if end else ""))
@@ -535,7 +577,8 @@ def main(argv=None):
     print(f"3-D: {m.mesh.t.shape[1]} Q2 hexahedra (a quarter, {lay}), "
           f"{m.nu + m.np_} dofs; channel volume x4 {4 * m.channel_volume(np.zeros(m.nu)):.1f} "
           f"mm^3 (section rings {sec.ring_volume_ml() * 1000:.1f})", flush=True)
-    rows, reached = march(m, pmax, a.steps, max_iter=a.max_iter)
+    rows, reached = march(m, pmax, a.steps, max_iter=a.max_iter, line_search=a.line_search,
+                          accept=a.accept, grow=a.grow, max_step=a.max_step)
     P = np.array([r[0] for r in rows])
     A = np.array([r[1] for r in rows])
     # Southwell: 1/a = (1 - P / P_c) / a0 -> a straight line, zero at P_c
