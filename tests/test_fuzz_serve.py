@@ -50,6 +50,10 @@ HEAVY_SCHEMA = _schema(None if F.SLOW else ["fuzzing"])
 EXCLUDED = [schemathesis.checks.positive_data_acceptance]
 #: Operations that build meshes or start a section FE: seconds per valid case.
 HEAVY = "^(build|mesh|picture|simulate_start)$"
+#: predict runs the as-built section FE too (~1 s a valid case, up to serve's 10 s bound): in
+#: the default run the random phase only, a few cases; every phase and 1000 in slow.
+PREDICT = "^predict$"
+PREDICT_SCHEMA = _schema(None if F.SLOW else ["fuzzing"])
 
 
 @schemathesis.check
@@ -87,10 +91,17 @@ def _call(case, family: str) -> None:
             elapsed_s=round(time.perf_counter() - t0, 4), args=f"{case.method} {case.path}")
 
 
-@SCHEMA.exclude(operation_id_regex=HEAVY).parametrize()
+@SCHEMA.exclude(operation_id_regex=HEAVY).exclude(operation_id_regex=PREDICT).parametrize()
 @settings(max_examples=F.examples(15, 1000), deadline=None,
           suppress_health_check=list(HealthCheck))
 def test_api_light(case):
+    _call(case, "http api")
+
+
+@PREDICT_SCHEMA.include(operation_id_regex=PREDICT).parametrize()
+@settings(max_examples=F.examples(8, 1000), deadline=None,
+          suppress_health_check=list(HealthCheck))
+def test_api_predict(case):
     _call(case, "http api")
 
 

@@ -42,7 +42,8 @@ def _expect_named(o: F.Outcome, changes: dict) -> None:
         assert any(flag in line for flag in numbers), (numbers, line)
 
 
-@settings(max_examples=F.examples(60), **FUZZ)
+# 40 in the default run (each valid case runs the as-built FE: ~1 s), 3000 in the slow one
+@settings(max_examples=F.examples(40, 3000), **FUZZ)
 @given(changes=F.spec_changes(group="model"), template=st.sampled_from((None,) + TEMPLATES))
 def test_predict_takes_any_spec_or_names_the_parameter(changes, template):
     with _sandbox() as tmp:
