@@ -37,6 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
+from moldgen import constants as C
 from moldgen.errors import ProfileError, shown
 
 #: Calibrated theta range of the paper's strain fits (Fig S1, S3), degrees.
@@ -325,8 +326,6 @@ def from_simulation(spec, sim, *, step=None, volume_ml: float | None = None) -> 
     :class:`moldgen.simulate.state.Simulation`): its ``step`` (default its last) top-surface
     radial strain, held flat to the layer's edges; ``volume_ml`` (default 4 mL) is the input
     volume it was asked for, and a run that stopped short of it says so in a warning."""
-    from moldgen import constants as C
-
     volume_ml = C.SIM_PROFILE_VOLUME_ML if volume_ml is None else volume_ml
     st = sim.steps[-1] if step is None else step
     r = np.asarray(st.strain_top[0])
