@@ -21,6 +21,7 @@ import numpy as np
 from moldgen import constants as C
 from moldgen.errors import SpecError
 from moldgen.simulate.arclength import _through_fold
+from moldgen.simulate.checks import StabilityChecks
 from moldgen.simulate.material import DEFAULT_MATERIAL, Material, material as get_material
 from moldgen.simulate.problem import _Path, _Problem
 from moldgen.simulate.section import Section, SectionMesh, mesh_section, section_from_spec
@@ -53,13 +54,22 @@ def _check_targets(values: Sequence[float], name: str) -> list[float]:
 
 def _advance(prob: _Problem, path: _Path, target: float, total: float,
              progress: Callable[[float], None] | None,
-             check: Callable[[_Path], str | None] | None = None) -> None:
+             check: StabilityChecks | None = None) -> None:
     """Raise the load from path.lam to ``target`` in adaptive sub-steps (halved on failure,
     grown by 1.5 after an easy solve); sets path.stopped if it cannot get there, or when
-    ``check`` (called with the path after each accepted sub-step) returns a reason."""
+    ``check`` (:class:`moldgen.simulate.checks.StabilityChecks`: called with the path and
+    the step after each accepted sub-step, polled before each solve) returns a reason -- the
+    path may then be back at an earlier state, whose step it returns."""
     gap = target - path.lam
     dl = gap
     while path.lam < target - 1e-12:
+        if check is not None:
+            reason, back = check.poll(path)
+            if reason:            # a state tested meanwhile is unstable: the path is back there
+                path.stopped = reason
+                if back is not None:
+                    path.steps.append(back)
+                return
         dl = min(dl, target - path.lam)
         trial = path.lam + dl
         solved = prob.solve(*path.predict(trial), trial)
@@ -92,17 +102,13 @@ def _advance(prob: _Problem, path: _Path, target: float, total: float,
             progress(min(path.lam / total, 1.0))
         path.stopped = _ballooning(step, path.P, limit)
         if not path.stopped and check is not None:
-            path.stopped = check(path)
+            path.stopped, step = check(path, step)
         if path.stopped:
-            path.steps.append(step)
+            if step is not None:
+                path.steps.append(step)
             return
         if it <= 4:
             dl *= 1.5
-
-
-#: the as-built verdict's pressure leg tests the stability of every this many accepted states
-#: and stops at the first unstable one (simulate's stop_at_bifurcation)
-SIM_CHECK_EVERY = 2
 
 
 #: the load interval (relative) to which the point where a face passes the end of the fitted
@@ -158,7 +164,7 @@ def _continuation(prob: _Problem, targets: list[float],
 
 def _continue_under_pressure(prob: _Problem, path: _Path, targets: list[float],
                              progress: Callable[[float], None] | None,
-                             check: Callable[[_Path], str | None] | None = None) -> _Path:
+                             check: StabilityChecks | None = None) -> _Path:
     """Go on from a volume-controlled path under pressure control (the load parameter is now
     the pressure, so the predictor's history carries over) through ``targets`` (kPa); ``check``
     as in :func:`_advance`."""
@@ -232,39 +238,37 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
         path = _continuation(prob, targets, half)
         H, known, check = None, None, None
         if not path.stopped and stability and stop_at_bifurcation:
-            from moldgen.simulate.bifurcation import unstable_harmonics
             from moldgen.simulate.stability import Harmonic
 
             H, known = Harmonic(model), {}
+            check = StabilityChecks(H, known)
             k = len(path.states) - 1
-            bad = unstable_harmonics(H, path.states[k], cache=known, k=k)
-            if bad:
-                path.stopped = (f"bifurcation: the axisymmetric state at V_in = "
-                                f"{path.states[k].input_volume_ml:.4g} mL (P = {path.P:.4g} kPa) "
-                                f"is unstable against the harmonic(s) n = "
-                                f"{', '.join(map(str, bad))}: the run does not go on under "
-                                "pressure")
+            V4 = path.states[k].input_volume_ml
+            P4 = path.P
 
-            last_tested = [k]
+            def at_volume(bad: list[int]) -> str:
+                return (f"bifurcation: the axisymmetric state at V_in = {V4:.4g} mL (P = "
+                        f"{P4:.4g} kPa) is unstable against the harmonic(s) n = "
+                        f"{', '.join(map(str, bad))}: the run does not go on under pressure")
 
-            def check(p: _Path) -> str | None:
-                # every SIM_CHECK_EVERY-th state the pressure leg accepts is tested (the scan
-                # reuses the tests and bisects the others): the run stops at the first
-                # unstable one -- the envelope ends at the critical point before it, and the
-                # load steps beyond it are not needed
-                k = len(p.states) - 1
-                if k - last_tested[0] < SIM_CHECK_EVERY:
-                    return None
-                last_tested[0] = k
-                bad = unstable_harmonics(H, p.states[k], cache=known, k=k)
-                if not bad:
-                    return None
-                return (f"bifurcation: the axisymmetric state at P = {p.P:.4g} kPa (V_in = "
-                        f"{p.states[k].input_volume_ml:.4g} mL) is unstable against the "
-                        f"harmonic(s) n = {', '.join(map(str, bad))}: the run stops there")
-        if not path.stopped:
-            path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
-                                            path, then, rest, check)
+            # the state at the last volume is tested (in the worker, while the pressure leg
+            # starts from it); the leg's states every SIM_CHECK_EVERY-th -- the run stops at
+            # the first unstable one (the envelope ends at the critical point before it, and
+            # the load steps beyond it are not needed; the scan reuses the tests)
+            path.stopped, _ = check.submit(path, k, None, at_volume)
+        try:
+            if not path.stopped:
+                path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
+                                                path, then, rest, check)
+            if check is not None:          # the test still outstanding
+                reason, back = check.resolve(path)
+                if reason:
+                    path.stopped = reason
+                    if back is not None:
+                        path.steps.append(back)
+        finally:
+            if check is not None:
+                check.close()
         control = "volume+pressure"
     else:
         path = _continuation(prob, targets, progress)
