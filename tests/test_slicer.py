@@ -202,12 +202,14 @@ def _template_jobs(templates) -> tuple[dict[str, Path], dict[str, Path]]:
 
 
 def _slice_distinct(files: dict[str, Path], **kw) -> dict[str, S.SliceResult]:
-    """slice_many over the distinct files only: jobs whose STLs are byte for byte the same (the
-    coupon mould is one part for every design) share one slice of it."""
+    """slice_many over the distinct meshes only: jobs whose binary STLs are byte for byte the
+    same past the 80-byte header (which names the design's phi and volume; the slicer skips it)
+    share one slice -- the coupon mould is one part for every design, so is the swimmer's and
+    the gripper's port pin."""
     import hashlib
 
     first: dict[str, str] = {}
-    alias = {job: first.setdefault(hashlib.sha256(p.read_bytes()).hexdigest(), job)
+    alias = {job: first.setdefault(hashlib.sha256(p.read_bytes()[80:]).hexdigest(), job)
              for job, p in files.items()}
     results = S.slice_many({job: files[job] for job in first.values()}, **kw)
     return {job: results[alias[job]] for job in files}
