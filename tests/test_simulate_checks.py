@@ -1,8 +1,8 @@
 """The pressure leg's stability checks (moldgen.simulate.checks): overlapped with the
 continuation in a worker thread, they end the run exactly where the serial checks end it --
 the same steps, stop, limit point and stability scan -- on a run that bifurcates in the
-pressure leg, one already unstable at 4 mL and one that reaches its working pressure; and
-the rollback itself on a stand-in path."""
+pressure leg, one already unstable at 4 mL and one that reaches its working pressure; a plain
+pressure run's scan on two threads as on one; and the rollback itself on a stand-in path."""
 
 from __future__ import annotations
 
@@ -30,6 +30,24 @@ def _run(spec, working, overlap: bool, monkeypatch):
     monkeypatch.setattr(checks, "_cores", lambda: 2)
     return simulate(spec, volumes=[4.0], then_pressures=[working], h=2.0,
                     stop_at_bifurcation=True)
+
+
+def test_plain_runs_scan_on_two_threads_as_on_one(monkeypatch):
+    """simulate --pressure (no checks along it): the scan's own tests, the harmonics of a
+    state on two threads, give the serial scan (R = 20 whole sheet: n = 4 first, ~5 kPa)."""
+    spec = load_template("swimmer", R=20.0, sheet_petals=0, theta=-4.5)
+    out = []
+    for overlap in (False, True):
+        monkeypatch.setattr(checks, "SIM_OVERLAP_CHECKS", overlap)
+        monkeypatch.setattr(checks, "_cores", lambda: 2)
+        out.append(simulate(spec, pressures=[8.0], h=2.0))
+    assert out[1].stability == out[0].stability
+    assert out[0].stability["first"]["n"] == 4
+
+
+def test_tests_at_once_need_distinct_harmonics():
+    with pytest.raises(ValueError, match="distinct harmonics"):
+        checks._Jobs(None, [(None, 2), (None, 2)])
 
 
 @pytest.mark.parametrize("case", sorted(RUNS))

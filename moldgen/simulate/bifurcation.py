@@ -75,13 +75,27 @@ def unstable_harmonics(H: Harmonic, state: PathState, harmonics=HARMONICS,
 
 
 def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None = None,
-         known: dict | None = None) -> dict:
+         known: dict | None = None, tests=None) -> dict:
     """``{"harmonics": {n: None | {pressure_kpa, input_volume_ml, phi_deg, ...}}, "first":
     None | {..., "n"}, "states": k, "tested": m, "method": str}`` along ``states`` (the first
     one the unloaded state); ``H`` and ``known`` (tests already made, keyed by (state index,
-    n)) may be passed in."""
+    n)) may be passed in, and ``tests`` (:class:`moldgen.simulate.checks.HarmonicTests`: the
+    harmonics of one state tested on two threads; else the scan makes its own)."""
+    from moldgen.simulate.checks import HarmonicTests
+
     H = Harmonic(prob.model) if H is None else H
-    states = list(states)
+    own = tests is None
+    if own:
+        tests = HarmonicTests(H)
+    try:
+        return _scan(prob, list(states), harmonics, H, known, tests)
+    finally:
+        if own:
+            tests.close()
+
+
+def _scan(prob, states: list[PathState], harmonics, H: Harmonic, known: dict | None,
+          tests) -> dict:
     cache: dict = {(id(states[k]), n): v for (k, n), v in (known or {}).items()}
 
     def test(st: PathState, n: int) -> tuple[int, float]:
@@ -92,9 +106,17 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None 
     def unstable(k: int, n: int) -> bool:
         return test(states[k], n)[0] > 0
 
+    def ensure(k: int, ns) -> None:
+        # the untested harmonics of state k, at once (the same tests, on two threads)
+        todo = [n for n in ns if (id(states[k]), n) not in cache]
+        for n, res in zip(todo, tests.run([(states[k], n) for n in todo])):
+            cache[id(states[k]), n] = res
+
     last = len(states) - 1
     lo = {n: 0 for n in harmonics}
     hi = {}
+    if last > 0:
+        ensure(last, harmonics)
     for n in harmonics:
         if last > 0 and unstable(last, n):
             hi[n] = last
@@ -102,6 +124,7 @@ def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None 
     while any(hi[n] - lo[n] > 1 for n in hi):
         mids = sorted({(lo[n] + hi[n]) // 2 for n in hi if hi[n] - lo[n] > 1})
         for k in mids:
+            ensure(k, [n for n in hi if lo[n] < k < hi[n] and (lo[n] + hi[n]) // 2 == k])
             for n in hi:
                 if lo[n] < k < hi[n] and (lo[n] + hi[n]) // 2 == k:
                     if unstable(k, n):

@@ -195,6 +195,54 @@ def _notes(spec) -> tuple[str, ...]:
     return notes
 
 
+def _volume_then_pressure(prob: _Problem, targets: list[float], then: list[float],
+                          progress: Callable[[float], None] | None, checked: bool):
+    """simulate's volume leg through ``targets``, then its pressure leg through ``then``;
+    ``checked``: with the stability checks (:class:`StabilityChecks`, returned open: the
+    scan goes on with its threads). Returns (path, H, known, checks) (None, None, None
+    unchecked)."""
+    half = (lambda f: progress(0.5 * f)) if progress else None
+    rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
+    path = _continuation(prob, targets, half)
+    H, known, check = None, None, None
+    if path.stopped or not checked:
+        if not path.stopped:
+            path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
+                                            path, then, rest)
+        return path, H, known, check
+    from moldgen.simulate.stability import Harmonic
+
+    H, known = Harmonic(prob.model), {}
+    check = StabilityChecks(H, known)
+    try:
+        k = len(path.states) - 1
+        V4 = path.states[k].input_volume_ml
+        P4 = path.P
+
+        def at_volume(bad: list[int]) -> str:
+            return (f"bifurcation: the axisymmetric state at V_in = {V4:.4g} mL (P = "
+                    f"{P4:.4g} kPa) is unstable against the harmonic(s) n = "
+                    f"{', '.join(map(str, bad))}: the run does not go on under pressure")
+
+        # the state at the last volume is tested (in the worker, while the pressure leg
+        # starts from it); the leg's states every SIM_CHECK_EVERY-th -- the run stops at the
+        # first unstable one (the envelope ends at the critical point before it, and the load
+        # steps beyond it are not needed; the scan reuses the tests)
+        path.stopped, _ = check.submit(path, k, None, at_volume)
+        if not path.stopped:
+            path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
+                                            path, then, rest, check)
+        reason, back = check.resolve(path)          # the test still outstanding
+        if reason:
+            path.stopped = reason
+            if back is not None:
+                path.steps.append(back)
+    except BaseException:
+        check.close()
+        raise
+    return path, H, known, check
+
+
 def simulate(spec, *, pressures: Sequence[float] | None = None,
              volumes: Sequence[float] | None = None, material: str | Material = DEFAULT_MATERIAL,
              h: float = C.SIM_DEFAULT_H_MM, channel_face: str = "bonded",
@@ -231,53 +279,25 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     loops = tuple(boundary_loops(msh.t))
     prob = _Problem(sec=sec, msh=msh, model=model, control=control, vch0=vch0, newton=newton,
                     loops=loops)
-    if then_pressures is not None and control == "volume":
-        then = _check_targets(then_pressures, "then_pressures")
-        half = (lambda f: progress(0.5 * f)) if progress else None
-        rest = (lambda f: progress(0.5 + 0.5 * f)) if progress else None
-        path = _continuation(prob, targets, half)
-        H, known, check = None, None, None
-        if not path.stopped and stability and stop_at_bifurcation:
-            from moldgen.simulate.stability import Harmonic
+    check = None
+    try:
+        if then_pressures is not None and control == "volume":
+            path, H, known, check = _volume_then_pressure(
+                prob, targets, _check_targets(then_pressures, "then_pressures"), progress,
+                stability and stop_at_bifurcation)
+            control = "volume+pressure"
+        else:
+            path = _continuation(prob, targets, progress)
+            H, known = None, None
+        stab = None
+        if stability:
+            from moldgen.simulate.bifurcation import scan
 
-            H, known = Harmonic(model), {}
-            check = StabilityChecks(H, known)
-            k = len(path.states) - 1
-            V4 = path.states[k].input_volume_ml
-            P4 = path.P
-
-            def at_volume(bad: list[int]) -> str:
-                return (f"bifurcation: the axisymmetric state at V_in = {V4:.4g} mL (P = "
-                        f"{P4:.4g} kPa) is unstable against the harmonic(s) n = "
-                        f"{', '.join(map(str, bad))}: the run does not go on under pressure")
-
-            # the state at the last volume is tested (in the worker, while the pressure leg
-            # starts from it); the leg's states every SIM_CHECK_EVERY-th -- the run stops at
-            # the first unstable one (the envelope ends at the critical point before it, and
-            # the load steps beyond it are not needed; the scan reuses the tests)
-            path.stopped, _ = check.submit(path, k, None, at_volume)
-        try:
-            if not path.stopped:
-                path = _continue_under_pressure(dataclasses.replace(prob, control="pressure"),
-                                                path, then, rest, check)
-            if check is not None:          # the test still outstanding
-                reason, back = check.resolve(path)
-                if reason:
-                    path.stopped = reason
-                    if back is not None:
-                        path.steps.append(back)
-        finally:
-            if check is not None:
-                check.close()
-        control = "volume+pressure"
-    else:
-        path = _continuation(prob, targets, progress)
-        H, known = None, None
-    stab = None
-    if stability:
-        from moldgen.simulate.bifurcation import scan
-
-        stab = scan(prob, path.states, H=H, known=known)
+            stab = scan(prob, path.states, H=H, known=known,
+                        tests=None if check is None else check.tests)
+    finally:
+        if check is not None:
+            check.close()
     return Simulation(spec=spec, section=sec, material=mat, mesh=mesh_info, control=control,
                       steps=tuple(path.steps), stopped=path.stopped, limit_point=path.limit,
                       snaps=tuple(path.snaps),

@@ -42,7 +42,7 @@ unchanged (int cos n Theta = 0), so the syringe's volume control does not enter 
 Stability: the u block of K_n is positive definite on the free dofs and the p block negative
 definite, so the state is stable against harmonic n iff K_n has exactly n_p negative
 eigenvalues (Sylvester: inertia(K) = inertia(K_pp) + inertia(Schur complement)). The count is
-read off one sparse LDL^T (QDLDL, its symbolic analysis kept per pattern; SuperLU with a
+read off one sparse LDL^T (QDLDL, its symbolic analysis kept per harmonic; SuperLU with a
 symmetric ordering and no pivoting without it: :mod:`moldgen.simulate.spectrum`), and the
 eigenvalue of the pencil (K_n, diag(I_u, 0)) nearest zero -- the displacement Schur
 complement's -- by inverse iteration on the same factors (ARPACK shift-invert when the inertia
@@ -53,6 +53,7 @@ Units: mm, kPa, mN. numpy/scipy (skfem through the model).
 
 from __future__ import annotations
 
+import threading
 
 import numpy as np
 
@@ -108,6 +109,9 @@ class Harmonic(WallAndSheet):
         self._index = None
         self._patterns = {}
         self._ldl = {}
+        # the lazily made caches are shared by the threads that test harmonics at once
+        # (moldgen.simulate.checks: different n at a time, each n its own LDL^T)
+        self._lock = threading.RLock()
 
     # --- strain-displacement of harmonic n ------------------------------------------------
     def _cached(self, key, make):
@@ -115,18 +119,18 @@ class Harmonic(WallAndSheet):
         B_CACHE_MB: every harmonic's B's on a template's section (a few MB each, reused at
         every state the scan tests), only the latest on a long one (R = 1000 mm: ~0.7 GB per
         harmonic, which kept for n = 1-4 took the run's peak past 3 GB)."""
-        if key in self._Bcache:
-            value = self._Bcache.pop(key)
-        else:
-            value = make()
-        self._Bcache[key] = value
-
         def nbytes(v):
             return v.nbytes if isinstance(v, np.ndarray) else sum(nbytes(u) for u in v)
 
-        while len(self._Bcache) > 1 and sum(map(nbytes, self._Bcache.values())) > \
-                B_CACHE_MB * 1e6:
-            del self._Bcache[next(iter(self._Bcache))]
+        with self._lock:
+            if key in self._Bcache:
+                value = self._Bcache.pop(key)
+            else:
+                value = make()
+            self._Bcache[key] = value
+            while len(self._Bcache) > 1 and sum(map(nbytes, self._Bcache.values())) > \
+                    B_CACHE_MB * 1e6:
+                del self._Bcache[next(iter(self._Bcache))]
         return value
 
     def _B(self, n: int):
@@ -187,13 +191,14 @@ class Harmonic(WallAndSheet):
     def material_state(self, x):
         """What K_n needs of the state x for every n: the cos/sin blocks of A (e, q, 5, 5)
         and (e, q, 4, 4) and cof's cos group (5, e, q); cached for the last x."""
-        if self._mstate is not None and self._mstate[0] is x:
-            return self._mstate[1]
-        Acc, Ass, cof5 = self._blocks(x)
-        out = (np.ascontiguousarray(Acc.transpose(2, 3, 0, 1)),
-               np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)), cof5)
-        self._mstate = (x, out)
-        return out
+        with self._lock:            # once per state, whichever thread asks first
+            if self._mstate is not None and self._mstate[0] is x:
+                return self._mstate[1]
+            Acc, Ass, cof5 = self._blocks(x)
+            out = (np.ascontiguousarray(Acc.transpose(2, 3, 0, 1)),
+                   np.ascontiguousarray(Ass.transpose(2, 3, 0, 1)), cof5)
+            self._mstate = (x, out)
+            return out
 
     def local(self, x, pressure: float, n: int):
         """The element blocks (uu (18, 18, e), up (18, 3, e), pp (3, 3, e)) of harmonic n."""
@@ -220,24 +225,32 @@ class Harmonic(WallAndSheet):
         vals = [kuu.ravel(), kup.ravel(), kup.ravel(), kpp.ravel()]
         if self._fac is not None:
             vals.append(self._facet_terms(u, pressure, n).ravel())
+        md = None
         if m.membrane is not None:
             km, md = self._membrane_terms(u, n)
             vals.append(km.ravel())
-        if self._index is None:
-            ep = m._ep + self.nu3
-            eu = self._edofs
-            rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
-                    np.repeat(ep, 3, axis=0).ravel()]
-            cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
-                    np.tile(ep, (3, 1)).ravel()]
-            if self._fac is not None:
-                rows.append(self._fac["rows"])
-                cols.append(self._fac["cols"])
-            if m.membrane is not None:
-                rows.append(np.repeat(md, 9, axis=0).ravel())
-                cols.append(np.tile(md, (9, 1)).ravel())
-            self._index = (np.concatenate(rows), np.concatenate(cols))
+        with self._lock:
+            if self._index is None:
+                self._index = self._coo_index(md)
         return self._index[0], self._index[1], np.concatenate(vals)
+
+    def _coo_index(self, md):
+        """The (rows, cols) of :meth:`_coo`'s values, fixed for the mesh (``md``: the sheet's
+        local dofs, or None)."""
+        m = self.model
+        ep = m._ep + self.nu3
+        eu = self._edofs
+        rows = [self._rows, np.repeat(eu, 3, axis=0).ravel(), np.tile(ep, (18, 1)).ravel(),
+                np.repeat(ep, 3, axis=0).ravel()]
+        cols = [self._cols, np.tile(ep, (18, 1)).ravel(), np.repeat(eu, 3, axis=0).ravel(),
+                np.tile(ep, (3, 1)).ravel()]
+        if self._fac is not None:
+            rows.append(self._fac["rows"])
+            cols.append(self._fac["cols"])
+        if md is not None:
+            rows.append(np.repeat(md, 9, axis=0).ravel())
+            cols.append(np.tile(md, (9, 1)).ravel())
+        return np.concatenate(rows), np.concatenate(cols)
 
     def matrix(self, x, pressure: float, n: int, free: bool = True):
         """K_n (CSC): over all ``n_dofs`` (``free=False``) or restricted to the free dofs of
@@ -256,8 +269,12 @@ class Harmonic(WallAndSheet):
         """The CSC pattern of the free dofs of harmonic n and every COO value's slot (dropped
         values go to one slot past the end) and sign (the n = 1 tie b = -a)."""
         key = min(n, 2)
-        if key in self._patterns:
+        with self._lock:
+            if key not in self._patterns:
+                self._patterns[key] = self._make_pattern(n, rows, cols)
             return self._patterns[key]
+
+    def _make_pattern(self, n: int, rows, cols) -> dict:
         T = self.reduction(n).tocsr()
         nf = T.shape[1]
         f = -np.ones(self.n_dofs, dtype=np.int64)
@@ -277,7 +294,6 @@ class Harmonic(WallAndSheet):
                   indptr=np.searchsorted(uk // nf, np.arange(nf + 1)).astype(np.int32),
                   upper=upper, uindices=(uk[upper] % nf).astype(np.int32),
                   uindptr=np.searchsorted((uk // nf)[upper], np.arange(nf + 1)).astype(np.int32))
-        self._patterns[key] = pt
         return pt
 
     # --- conditions ---------------------------------------------------------------------------
@@ -301,11 +317,15 @@ class Harmonic(WallAndSheet):
 
     def reduction(self, n: int):
         """T (n_dofs x n_free): full dofs = T @ free dofs (axis conditions, n = 1 supports)."""
+        key = min(n, 2)
+        with self._lock:
+            if key not in self._T:
+                self._T[key], self._nu_free[key] = self._make_reduction(key)
+            return self._T[key]
+
+    def _make_reduction(self, key: int):
         from scipy.sparse import coo_matrix
 
-        key = min(n, 2)
-        if key in self._T:
-            return self._T[key]
         fixed = []
         tie = {}
         ar, az = self._axis_r, self._axis_z
@@ -331,9 +351,7 @@ class Harmonic(WallAndSheet):
                 cols.append(col[r])
                 vals.append(-1.0)
         T = coo_matrix((vals, (rows, cols)), shape=(self.n_dofs, len(keep))).tocsc()
-        self._T[key] = T
-        self._nu_free[key] = int(np.sum(keep < self.nu3))
-        return T
+        return T, int(np.sum(keep < self.nu3))
 
     # --- the tests of a state --------------------------------------------------------------------
     def unstable_modes(self, x, pressure: float, n: int) -> int:
@@ -357,30 +375,31 @@ class Harmonic(WallAndSheet):
         return k, mu
 
     def _factor(self, K, n: int):
-        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per
-        pattern (numeric refactorisations after the first)."""
+        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per n
+        (numeric refactorisations after the first)."""
         from scipy.sparse import csc_matrix
 
         from moldgen.simulate.linsolve import _qdldl
 
-        key = min(n, 2)
         qd = _qdldl()
-        pt = self._patterns.get(key)
-        if qd is None or pt is None or self._ldl.get(key) is False:
+        pt = self._patterns.get(min(n, 2))
+        if qd is None or pt is None or self._ldl.get(n) is False:
             return factor_inertia(K)
         U = csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]), shape=K.shape)
         try:
-            if key in self._ldl:
-                self._ldl[key].update(U, upper=True)
+            # one factorisation per n (n >= 2 share the pattern, not the factors: two threads
+            # may test two harmonics at once)
+            if n in self._ldl:
+                self._ldl[n].update(U, upper=True)
             else:
-                self._ldl[key] = qd.Solver(U, upper=True)
-            d = self._ldl[key].factors()[1]
+                self._ldl[n] = qd.Solver(U, upper=True)
+            d = self._ldl[n].factors()[1]
         except (ValueError, RuntimeError):
-            self._ldl[key] = False
+            self._ldl[n] = False
             return factor_inertia(K)
         if not (np.all(np.isfinite(d)) and np.all(d != 0)):
             return factor_inertia(K)
-        return int(np.sum(d < 0)), self._ldl[key].solve
+        return int(np.sum(d < 0)), self._ldl[n].solve
 
     def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
         """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""
