@@ -79,6 +79,9 @@ class _StandIn:
             assert self.gate.wait(10)
         return (1, -1.0) if (n == 2 and x[0] >= self.first_bad) else (0, 1.0)
 
+    def harmonic_bytes(self) -> int:
+        return 1000
+
 
 def _accept(path: _Path, k: int):
     from moldgen.simulate.bifurcation import PathState
@@ -142,3 +145,48 @@ def test_snapshot_is_not_changed_by_later_accepts():
     assert len(snap.states) == 1 and len(snap.hist) == 1
     assert snap.limit == {"minimum": {"pressure_kpa": 1.0}} and snap.peak["P"] == 0.0
     assert dataclasses.is_dataclass(snap) and snap is not path
+
+
+class _Meeting(_StandIn):
+    """Each test waits for one on the other thread (a barrier of two): it passes only if the
+    batch really runs on two threads."""
+
+    def __init__(self, nbytes: int):
+        super().__init__(first_bad=99)
+        self.nbytes = nbytes
+        self.barrier = threading.Barrier(2, timeout=10)
+        self.threads: list[str] = []
+
+    def test(self, x, pressure, n):
+        self.threads.append(threading.current_thread().name)
+        if self.nbytes < 10**6:
+            self.barrier.wait()
+        return super().test(x, pressure, n)
+
+    def harmonic_bytes(self) -> int:
+        return self.nbytes
+
+
+def test_a_batch_runs_on_two_threads_unless_the_section_is_long():
+    from moldgen.simulate.bifurcation import PathState
+
+    st = PathState(np.zeros(1), 1.0, 1.0, "pressure", 1.0, 0.0, 0.0, 0.0)
+    jobs = [(st, n) for n in (1, 2, 3, 4)]
+    small = _Meeting(1000)
+    t = checks.HarmonicTests(small, overlap=True)
+    try:
+        assert t.run(jobs) == [(0, 1.0)] * 4
+    finally:
+        t.close()
+    assert len(set(small.threads)) == 2
+    # a long section (one harmonic's arrays past half the cache budget): one at a time
+    from moldgen.simulate.stability import B_CACHE_MB
+
+    long = _Meeting(int(B_CACHE_MB * 1e6))
+    t = checks.HarmonicTests(long, overlap=True)
+    assert t._pool is None               # no worker at all: serial, as without threads
+    try:
+        assert t.run(jobs) == [(0, 1.0)] * 4
+    finally:
+        t.close()
+    assert set(long.threads) == {threading.current_thread().name}

@@ -84,9 +84,16 @@ class HarmonicTests:
     :meth:`run` both at once (the scan's batches)."""
 
     def __init__(self, H, overlap: bool | None = None):
+        from moldgen.simulate.stability import B_CACHE_MB
+
         self.H = H
         if overlap is None:
             overlap = SIM_OVERLAP_CHECKS and _cores() >= 2
+        # threads only while two harmonics' arrays fit the cache's budget: a long section's
+        # (R = 1000 mm: ~0.7 GB each) are tested one at a time, as the continuation waits
+        # (measured peak RSS of `predict --R 1000`: 2.57 GB serial, 2.78 GB with the worker,
+        # 2.93 GB with two harmonics at once; the fuzz suites' bound is 3 GB)
+        overlap = overlap and 2 * H.harmonic_bytes() <= B_CACHE_MB * 1e6
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="moldgen-checks") if overlap \
             else None
 

@@ -133,6 +133,12 @@ class Harmonic(WallAndSheet):
                 del self._Bcache[next(iter(self._Bcache))]
         return value
 
+    def harmonic_bytes(self) -> int:
+        """The memory one harmonic's strain-displacement arrays take (its B's in the two
+        layouts of :meth:`_Bt` as well), bytes."""
+        ne, nq = self._R.shape
+        return 3 * (18 * 5 + 18 * 4) * ne * nq * 8
+
     def _B(self, n: int):
         """(18, 5, e, q) cos-group and (18, 4, e, q) sin-group dF of the local dofs."""
         return self._cached(n, lambda: self._make_B(n))
