@@ -90,12 +90,15 @@ class HarmonicTests:
         if overlap is None:
             overlap = SIM_OVERLAP_CHECKS and _cores() >= 2
         # threads only while two harmonics' arrays fit the cache's budget: a long section's
-        # (R = 1000 mm: ~0.7 GB each) are tested one at a time, as the continuation waits
-        # (measured peak RSS of `predict --R 1000`: 2.57 GB serial, 2.78 GB with the worker,
-        # 2.93 GB with two harmonics at once; the fuzz suites' bound is 3 GB)
+        # (R = 1000 mm: ~0.7 GB each) are tested one at a time, as the continuation waits,
+        # sharing one LDL^T for n >= 2 (measured peak RSS of `predict --R 1000`: 2.24 GB
+        # serial with the shared LDL^T, 2.57 GB with one per n, 2.78 GB with the worker,
+        # 2.93 GB with two harmonics at once)
         overlap = overlap and 2 * H.harmonic_bytes() <= B_CACHE_MB * 1e6
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="moldgen-checks") if overlap \
             else None
+        if overlap:
+            H.concurrent = True            # one LDL^T per n
 
     def close(self) -> None:
         if self._pool is not None:

@@ -42,7 +42,7 @@ unchanged (int cos n Theta = 0), so the syringe's volume control does not enter 
 Stability: the u block of K_n is positive definite on the free dofs and the p block negative
 definite, so the state is stable against harmonic n iff K_n has exactly n_p negative
 eigenvalues (Sylvester: inertia(K) = inertia(K_pp) + inertia(Schur complement)). The count is
-read off one sparse LDL^T (QDLDL, its symbolic analysis kept per harmonic; SuperLU with a
+read off one sparse LDL^T (QDLDL, its symbolic analysis kept per pattern; SuperLU with a
 symmetric ordering and no pivoting without it: :mod:`moldgen.simulate.spectrum`), and the
 eigenvalue of the pencil (K_n, diag(I_u, 0)) nearest zero -- the displacement Schur
 complement's -- by inverse iteration on the same factors (ARPACK shift-invert when the inertia
@@ -110,8 +110,12 @@ class Harmonic(WallAndSheet):
         self._patterns = {}
         self._ldl = {}
         # the lazily made caches are shared by the threads that test harmonics at once
-        # (moldgen.simulate.checks: different n at a time, each n its own LDL^T)
+        # (moldgen.simulate.checks: different n at a time, each n then its own LDL^T)
         self._lock = threading.RLock()
+        #: set by moldgen.simulate.checks.HarmonicTests when two threads test at once: one
+        #: LDL^T per n, else one per pattern (n >= 2 share it: a long section's factors
+        #: take ~0.1-0.25 GB each)
+        self.concurrent = False
 
     # --- strain-displacement of harmonic n ------------------------------------------------
     def _cached(self, key, make):
@@ -381,31 +385,32 @@ class Harmonic(WallAndSheet):
         return k, mu
 
     def _factor(self, K, n: int):
-        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept per n
-        (numeric refactorisations after the first)."""
+        """factor_inertia of a :meth:`matrix` K_n, QDLDL's symbolic analysis kept (numeric
+        refactorisations after the first)."""
         from scipy.sparse import csc_matrix
 
         from moldgen.simulate.linsolve import _qdldl
 
         qd = _qdldl()
         pt = self._patterns.get(min(n, 2))
-        if qd is None or pt is None or self._ldl.get(n) is False:
+        # one factorisation per n while two threads test harmonics at once (n >= 2 share
+        # the pattern, then not the factors), else one per pattern
+        key = n if self.concurrent else min(n, 2)
+        if qd is None or pt is None or self._ldl.get(key) is False:
             return factor_inertia(K)
         U = csc_matrix((K.data[pt["upper"]], pt["uindices"], pt["uindptr"]), shape=K.shape)
         try:
-            # one factorisation per n (n >= 2 share the pattern, not the factors: two threads
-            # may test two harmonics at once)
-            if n in self._ldl:
-                self._ldl[n].update(U, upper=True)
+            if key in self._ldl:
+                self._ldl[key].update(U, upper=True)
             else:
-                self._ldl[n] = qd.Solver(U, upper=True)
-            d = self._ldl[n].factors()[1]
+                self._ldl[key] = qd.Solver(U, upper=True)
+            d = self._ldl[key].factors()[1]
         except (ValueError, RuntimeError):
-            self._ldl[n] = False
+            self._ldl[key] = False
             return factor_inertia(K)
         if not (np.all(np.isfinite(d)) and np.all(d != 0)):
             return factor_inertia(K)
-        return int(np.sum(d < 0)), self._ldl[n].solve
+        return int(np.sum(d < 0)), self._ldl[key].solve
 
     def lowest(self, x, pressure: float, n: int, k: int = 3) -> float:
         """The lowest eigenvalue of (K_n, diag(I_u, 0)) near zero (shift-invert ARPACK)."""
