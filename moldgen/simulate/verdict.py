@@ -30,6 +30,38 @@ WORKING_SURFACE_STRETCH = C.SIM_MAX_SURFACE_STRETCH
 #: mesh on phi at 4 mL, 0.08 % on the channel volume and 4.4 % on the limit pressure, at
 #: 0.4-0.7x the time of the default 1.0 mm.
 VERDICT_MESH_MM = 1.5
+#: The verdict's mesh is coarsened until the section has at most this many elements: the
+#: FE's memory grows with them (``moldgen predict`` peak RSS, cache off: 2.24 GB at R = 1000
+#: mm -- 17 388 elements at 1.5 mm --, 3.7 GB with h_s = 20 mm -- 28 448 --, past 19.6 GB with
+#: h_s = 100 mm -- 113 768 -- when stopped at 300 s; the hostile-input suites' bound is 3 GB).
+VERDICT_MAX_ELEMENTS = 20_000
+
+
+def verdict_mesh(spec, h: float = VERDICT_MESH_MM) -> tuple[float, int | None]:
+    """(the mesh size the verdict uses, the section's elements at ``h`` if it had to be
+    coarsened for VERDICT_MAX_ELEMENTS, else None): coarser until within the bound or at the
+    coarsest mesh allowed (``SIM_MESH_SIZE_RANGE_MM``; >= 2 elements across every channel
+    keep a floor). Meshing alone: ~1 ms for a template."""
+    from moldgen.simulate.section import mesh_section, section_from_spec
+
+    sec = section_from_spec(spec)
+    n0 = n = int(mesh_section(sec, h).t.shape[1])
+    hh = h
+    hi = C.SIM_MESH_SIZE_RANGE_MM[1]
+    while n > VERDICT_MAX_ELEMENTS and hh < hi:
+        hh = min(hi, hh * max(1.05, math.sqrt(n / VERDICT_MAX_ELEMENTS)))
+        n = int(mesh_section(sec, hh).t.shape[1])
+    return hh, (n0 if hh != h else None)
+
+
+def _coarsened_note(h: float, used: float, n0: int | None) -> list[str]:
+    if n0 is None:
+        return []
+    return [f"mesh coarsened from {h:g} to {used:.3g} mm: at {h:g} mm the section has {n0} "
+            f"elements, past the verdict's bound of {VERDICT_MAX_ELEMENTS} (its memory; the "
+            "coarsest mesh keeps 2 elements across each channel, so a very large section may "
+            "stay past it); phi and the envelope are less accurate than the 1.5 mm ladder's "
+            "figures"]
 
 
 @dataclass(frozen=True)
@@ -144,7 +176,7 @@ def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
     from moldgen.simulate.cache import simulate
 
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
-                   h=h, stability=False)   # phi alone: no harmonic scan
+                   h=verdict_mesh(spec, h)[0], stability=False)   # phi alone: no harmonic scan
     step = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
     return float(step.phi_deg)
 
@@ -163,11 +195,12 @@ def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,
         working_pressure_kpa = spec.working_pressure
     full, mat = _working_material(material)
     # one continuation: volume control to 4 mL, then pressure control to the working pressure
+    h_used, n_fine = verdict_mesh(spec, h)
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], then_pressures=[working_pressure_kpa],
-                   material=mat, h=h, progress=progress, stability=stability,
+                   material=mat, h=h_used, progress=progress, stability=stability,
                    stop_at_bifurcation=stability)
     points = []
-    notes = []
+    notes = _coarsened_note(h, h_used, n_fine)
     s4 = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML)
     if s4 is None:
         notes.append(f"4 mL not reached: {run.stopped}")
