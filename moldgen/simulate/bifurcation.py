@@ -60,20 +60,6 @@ def _interp(a: PathState, b: PathState, t: float) -> dict:
     return {k: float((1 - t) * getattr(a, k) + t * getattr(b, k)) for k in _KEYS}
 
 
-def unstable_harmonics(H: Harmonic, state: PathState, harmonics=HARMONICS,
-                       cache: dict | None = None, k: int = -1) -> list[int]:
-    """The harmonics against which ``state`` is unstable (``cache``: the tests, keyed by
-    (k, n), for :func:`scan` to reuse)."""
-    out = []
-    for n in harmonics:
-        res = H.test(state.x, state.pressure_kpa, n)
-        if cache is not None:
-            cache[k, n] = res
-        if res[0] > 0:
-            out.append(n)
-    return out
-
-
 def scan(prob, states: list[PathState], harmonics=HARMONICS, H: Harmonic | None = None,
          known: dict | None = None, tests=None) -> dict:
     """``{"harmonics": {n: None | {pressure_kpa, input_volume_ml, phi_deg, ...}}, "first":
