@@ -130,7 +130,7 @@ def test_rollback_to_the_first_unstable_tested_state(overlap):
 def test_serial_when_one_core(monkeypatch):
     monkeypatch.setattr(checks, "_cores", lambda: 1)
     c = checks.StabilityChecks(_StandIn(0), {})
-    assert c._pool is None
+    assert not c.tests.threaded
     c.close()
 
 
@@ -184,7 +184,7 @@ def test_a_batch_runs_on_two_threads_unless_the_section_is_long():
 
     long = _Meeting(int(B_CACHE_MB * 1e6))
     t = checks.HarmonicTests(long, overlap=True)
-    assert t._pool is None               # no worker at all: serial, as without threads
+    assert not t.threaded                # no worker at all: serial, as without threads
     try:
         assert t.run(jobs) == [(0, 1.0)] * 4
     finally:

@@ -100,6 +100,10 @@ class HarmonicTests:
         if overlap:
             H.concurrent = True            # one LDL^T per n
 
+    @property
+    def threaded(self) -> bool:
+        return self._pool is not None
+
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True)
@@ -130,20 +134,17 @@ class HarmonicTests:
 class StabilityChecks:
     """The checks of one run: ``submit`` a state, ``resolve`` the one outstanding (at most one
     is), ``poll`` without waiting; usable as the ``check`` of
-    :func:`moldgen.simulate.run._advance`. ``tests``: the run's :class:`HarmonicTests` (the
-    scan goes on using it), or None for its own."""
+    :func:`moldgen.simulate.run._advance`. ``tests``: its :class:`HarmonicTests` (the scan
+    goes on using them)."""
 
-    def __init__(self, H, known: dict, overlap: bool | None = None,
-                 tests: HarmonicTests | None = None):
-        self.H, self.known = H, known
-        self.tests = HarmonicTests(H, overlap) if tests is None else tests
-        self._pool = self.tests._pool
+    def __init__(self, H, known: dict, overlap: bool | None = None):
+        self.known = known
+        self.tests = HarmonicTests(H, overlap)
         self._pending = None
         self.last_tested = -1
 
     def close(self) -> None:
         self.tests.close()
-        self._pool = None
 
     def submit(self, path, k: int, step, message: Callable[[list[int]], str]):
         """Test state k of ``path`` against every harmonic (``step``: its reported Step,
@@ -154,7 +155,7 @@ class StabilityChecks:
         state = path.states[k]
         started = self.tests.start([(state, n) for n in HARMONICS])
         self._pending = (k, started, snap, step, message)
-        if self._pool is None:
+        if not self.tests.threaded:
             return self.resolve(path)
         return None, None
 
