@@ -146,3 +146,13 @@ SIM_PROFILE_VOLUME_ML = 4.0
 #: step on 2 cores, and far below the 1 % mesh-convergence size); above 5 mm a 1 mm layer and a
 #: 3 mm channel are one element across even with the 2-element minimum.
 SIM_MESH_SIZE_RANGE_MM = (0.2, 5.0)
+#: The section FE's size bound, in elements: its memory grows with them (peak RSS, cache off,
+#: 2 cores: ``moldgen predict --R 1000`` 2.24 GB at 17 388 elements (1.5 mm), 3.7 GB at 28 448
+#: (h_s = 20 mm), past 19.6 GB at 113 768 (h_s = 100 mm) when stopped at 300 s; ``moldgen
+#: simulate --template swimmer --mesh-size 0.2 --volume 4`` 2.40 GB at 17 380; the
+#: hostile-input suites' bound is 3 GB). Every template fits at every size allowed (17 380
+#: elements at most, the swimmer at 0.2 mm). A finer mesh is refused, naming the finest size
+#: that fits (``moldgen.simulate.section.check_elements``); the coarsest size is always
+#: accepted, as the 2 elements kept across each channel can leave a very large section past
+#: the bound there. The as-built verdict coarsens its mesh to the bound instead.
+SIM_MAX_ELEMENTS = 20_000

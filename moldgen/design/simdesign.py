@@ -81,6 +81,10 @@ def find_design_by_simulation(base: DesignSpec, *, target: float,
     for opt, v in (("--mesh-size", h), ("--coarse-mesh-size", coarse_h)):
         if not (lo_h <= v <= hi_h):
             raise SpecError(opt, v, f"an element size in [{lo_h:g}, {hi_h:g}] mm")
+    from moldgen.simulate.section import check_elements, section_from_spec
+
+    # the section FE's size bound, before any run (the coarse mesh is no finer than h)
+    check_elements(section_from_spec(base, channel_face=channel_face), h)
     coarse_h = max(coarse_h, h)
     material = DEFAULT_MATERIAL if material is None else material
     free = tuple(free) or ("theta",)

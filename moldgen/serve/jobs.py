@@ -278,6 +278,12 @@ class Jobs:
             if not (isinstance(mesh_size, (int, float)) and not isinstance(mesh_size, bool)
                     and lo <= mesh_size <= hi):
                 raise SpecError("--mesh-size", mesh_size, f"[{lo:g}, {hi:g}] mm in moldgen serve")
+        if kind != "as_built":      # the section FE's size bound, refused here as simulate would
+            from moldgen import constants as C
+            from moldgen.simulate.section import check_elements, section_from_spec
+
+            check_elements(section_from_spec(spec),
+                           C.SIM_DEFAULT_H_MM if mesh_size is None else mesh_size)
         import moldgen
 
         key = (kind, spec.digest(moldgen.__version__), tuple(loads or ()), mesh_size)

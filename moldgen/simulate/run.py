@@ -24,7 +24,8 @@ from moldgen.simulate.arclength import _through_fold
 from moldgen.simulate.checks import StabilityChecks
 from moldgen.simulate.material import DEFAULT_MATERIAL, Material, material as get_material
 from moldgen.simulate.problem import _Path, _Problem
-from moldgen.simulate.section import Section, SectionMesh, mesh_section, section_from_spec
+from moldgen.simulate.section import (Section, SectionMesh, check_elements, mesh_section,
+                                      section_from_spec)
 from moldgen.simulate.state import Simulation, boundary_loops, outline
 from moldgen.simulate.stops import (SIM_MIN_STEP_FRACTION, _ballooning, _leading_face,
                                     _stop_reason, _stretch_limit, _unresolved)
@@ -259,7 +260,8 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     (:mod:`moldgen.simulate.bifurcation`; ``Simulation.stability``). ``stop_at_bifurcation``
     (with ``then_pressures``): if the state at the last volume is already unstable, the run
     stops there instead of going on under pressure (the as-built verdict's envelope ends at
-    the first critical point anyway)."""
+    the first critical point anyway). A mesh past the section FE's size bound
+    (``SIM_MAX_ELEMENTS``, its memory) is refused, naming the finest size that fits."""
     from moldgen.simulate.newton import newton
 
     if (pressures is None) == (volumes is None):
@@ -268,6 +270,7 @@ def simulate(spec, *, pressures: Sequence[float] | None = None,
     mat = material if isinstance(material, Material) else get_material(material)
     t0 = time.perf_counter()
     sec = section_from_spec(spec, channel_face=channel_face, bond=bond, top_roof=top_roof)
+    check_elements(sec, h)      # before the mesh: a section past the FE's bound is refused
     msh = mesh_section(sec, h)
     model = build_model(sec, msh, mat)
     mesh_info = {"size_mm": h, "nodes": int(msh.p.shape[1]), "elements": int(msh.t.shape[1]),

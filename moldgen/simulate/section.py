@@ -207,14 +207,22 @@ def _levels(sec: Section, r: np.ndarray) -> tuple[list[np.ndarray], int]:
     return levels, len(levels) - 3  # the segment below the roof's
 
 
-def _rows(levels: list[np.ndarray], h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Node heights (nz, nr): per level segment a fixed row count (from its thickest column,
-    >= 2 if thinner than 2 h), and the level segment of every row interval."""
-    rows = [levels[0]]
-    row_seg = []
+def _row_counts(levels: list[np.ndarray], h: float) -> list[int]:
+    """The row intervals of each level segment: from its thickest column, >= 2 if thinner
+    than 2 h."""
+    counts = []
     for k in range(len(levels) - 1):
         thick = float(np.max(levels[k + 1] - levels[k]))
-        n = max(2 if thick < 2 * h else 1, int(math.ceil(thick / h - 1e-9)))
+        counts.append(max(2 if thick < 2 * h else 1, int(math.ceil(thick / h - 1e-9))))
+    return counts
+
+
+def _rows(levels: list[np.ndarray], h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Node heights (nz, nr): per level segment a fixed row count (:func:`_row_counts`), and
+    the level segment of every row interval."""
+    rows = [levels[0]]
+    row_seg = []
+    for k, n in enumerate(_row_counts(levels, h)):
         for j in range(1, n + 1):
             rows.append(levels[k] + (levels[k + 1] - levels[k]) * j / n)
         row_seg += [k] * n
@@ -232,12 +240,70 @@ def _triangles(idx: np.ndarray, hole: np.ndarray) -> np.ndarray:
     return np.hstack([t1, t2])
 
 
-def mesh_section(sec: Section, h: float = C.SIM_DEFAULT_H_MM) -> SectionMesh:
-    """Structured triangle mesh of ``sec`` with element size about ``h`` mm (>= 2 elements
-    across every channel and every layer thinner than 2 h)."""
+def _check_size(h: float) -> None:
     lo, hi = C.SIM_MESH_SIZE_RANGE_MM
     if not (lo <= h <= hi):
         raise SpecError("--mesh-size", h, f"an element size in [{lo:g}, {hi:g}] mm")
+
+
+def section_elements(sec: Section, h: float = C.SIM_DEFAULT_H_MM) -> int:
+    """The number of triangles :func:`mesh_section` makes of ``sec`` at ``h``, counted from
+    its node lines alone (no mesh is built: the FE's size bound is checked before a mesh
+    that would not fit is made)."""
+    _check_size(h)
+    r, in_channel = _radial_nodes(sec, h)
+    levels, chan_seg = _levels(sec, r)
+    counts = _row_counts(levels, h)
+    holes = int(np.count_nonzero(in_channel)) * counts[chan_seg]
+    return 2 * ((len(r) - 1) * sum(counts) - holes)
+
+
+
+
+def coarsen(sec: Section, h: float, bound: int = C.SIM_MAX_ELEMENTS) -> tuple[float, int, int]:
+    """(h', its elements, the elements at ``h``): h' >= h, coarsened (by the square root of
+    the excess, at least 5 % at a time) until the section has at most ``bound`` elements or h'
+    is the coarsest size allowed (``SIM_MESH_SIZE_RANGE_MM``)."""
+    n0 = n = section_elements(sec, h)
+    hh, hi = h, C.SIM_MESH_SIZE_RANGE_MM[1]
+    while n > bound and hh < hi:
+        hh = min(hi, hh * max(1.05, math.sqrt(n / bound)))
+        n = section_elements(sec, hh)
+    return hh, n, n0
+
+
+def check_elements(sec: Section, h: float, option: str = "--mesh-size",
+                   bound: int = C.SIM_MAX_ELEMENTS) -> int:
+    """The elements of ``sec`` at ``h``; raises SpecError naming ``option`` and the finest
+    size (to 0.01 mm) within ``bound`` when there are more and ``h`` is not the coarsest size
+    allowed. Counting alone: no mesh is made (~1 ms for a template)."""
+    n = section_elements(sec, h)
+    hi = C.SIM_MESH_SIZE_RANGE_MM[1]
+    if n <= bound or h >= hi:
+        return n
+    hh, m, _ = coarsen(sec, h, bound)
+    if m <= bound:
+        a, b = h, hh                  # a: too many elements, b: within the bound
+        while b - a > 0.005:
+            mid = 0.5 * (a + b)
+            if section_elements(sec, mid) <= bound:
+                b = mid
+            else:
+                a = mid
+        x = max(h, math.floor(b * 100.0 + 1e-9) / 100.0)     # the 0.01 mm grid from below
+        while x < hi and section_elements(sec, x) > bound:
+            x = min(hi, round(x + 0.01, 2))
+        allowed = f"at least {x:g} mm for this section"
+    else:
+        allowed = f"{hi:g} mm (the coarsest size; {m} elements there) for this section"
+    raise SpecError(option, h, allowed, f"{n} elements at {h:g} mm, past the section FE's "
+                    f"bound of {bound} (its memory)")
+
+
+def mesh_section(sec: Section, h: float = C.SIM_DEFAULT_H_MM) -> SectionMesh:
+    """Structured triangle mesh of ``sec`` with element size about ``h`` mm (>= 2 elements
+    across every channel and every layer thinner than 2 h)."""
+    _check_size(h)
     r, in_channel = _radial_nodes(sec, h)
     levels, chan_seg = _levels(sec, r)
     Z, row_seg = _rows(levels, h)            # (nz, nr)

@@ -31,26 +31,18 @@ WORKING_SURFACE_STRETCH = C.SIM_MAX_SURFACE_STRETCH
 #: 0.4-0.7x the time of the default 1.0 mm.
 VERDICT_MESH_MM = 1.5
 #: The verdict's mesh is coarsened until the section has at most this many elements: the
-#: FE's memory grows with them (``moldgen predict`` peak RSS, cache off: 2.24 GB at R = 1000
-#: mm -- 17 388 elements at 1.5 mm --, 3.7 GB with h_s = 20 mm -- 28 448 --, past 19.6 GB with
-#: h_s = 100 mm -- 113 768 -- when stopped at 300 s; the hostile-input suites' bound is 3 GB).
-VERDICT_MAX_ELEMENTS = 20_000
+#: section FE's own bound (``SIM_MAX_ELEMENTS``, its memory; a finer mesh is refused).
+VERDICT_MAX_ELEMENTS = C.SIM_MAX_ELEMENTS
 
 
 def verdict_mesh(spec, h: float = VERDICT_MESH_MM) -> tuple[float, int | None]:
     """(the mesh size the verdict uses, the section's elements at ``h`` if it had to be
     coarsened for VERDICT_MAX_ELEMENTS, else None): coarser until within the bound or at the
     coarsest mesh allowed (``SIM_MESH_SIZE_RANGE_MM``; >= 2 elements across every channel
-    keep a floor). Meshing alone: ~1 ms for a template."""
-    from moldgen.simulate.section import mesh_section, section_from_spec
+    keep a floor). Counting alone, no mesh made: ~1 ms for a template."""
+    from moldgen.simulate.section import coarsen, section_from_spec
 
-    sec = section_from_spec(spec)
-    n0 = n = int(mesh_section(sec, h).t.shape[1])
-    hh = h
-    hi = C.SIM_MESH_SIZE_RANGE_MM[1]
-    while n > VERDICT_MAX_ELEMENTS and hh < hi:
-        hh = min(hi, hh * max(1.05, math.sqrt(n / VERDICT_MAX_ELEMENTS)))
-        n = int(mesh_section(sec, hh).t.shape[1])
+    hh, _, n0 = coarsen(section_from_spec(spec), h, VERDICT_MAX_ELEMENTS)
     return hh, (n0 if hh != h else None)
 
 
