@@ -4,8 +4,8 @@
 # three's ES module with the two addons the page uses (STLLoader, OrbitControls) into one
 # minified ES module. three no longer ships a minified module build (its build/ has
 # three.module.js + three.core.js only), hence the bundle. The LICENSE is copied beside it.
-#   bash tools/vendor_three.sh            # the pinned version
-#   THREE_VERSION=0.188.0 bash tools/vendor_three.sh
+#   bash .ci/vendor_three.sh            # the pinned version
+#   THREE_VERSION=0.188.0 bash .ci/vendor_three.sh
 set -euo pipefail
 THREE_VERSION="${THREE_VERSION:-0.187.0}"
 ESBUILD_VERSION="${ESBUILD_VERSION:-0.28.2}"
