@@ -152,7 +152,8 @@ SIM_MESH_SIZE_RANGE_MM = (0.2, 5.0)
 #: simulate --template swimmer --mesh-size 0.2 --volume 4`` 2.40 GB at 17 380; the
 #: hostile-input suites' bound is 3 GB). Every template fits at every size allowed (17 380
 #: elements at most, the swimmer at 0.2 mm). A finer mesh is refused, naming the finest size
-#: that fits (``moldgen.simulate.section.check_elements``); the coarsest size is always
-#: accepted, as the 2 elements kept across each channel can leave a very large section past
-#: the bound there. The as-built verdict coarsens its mesh to the bound instead.
+#: that fits (``moldgen.simulate.section.check_elements``); a section past it even at the
+#: coarsest size (the 2 elements kept across each channel: R = 1000 mm with h_s = 100 mm has
+#: 30 392 at 5 mm, 4.15 GB) is refused naming --R/--hs. The as-built verdict coarsens its mesh
+#: to the bound instead of refusing a finer one.
 SIM_MAX_ELEMENTS = 20_000

@@ -49,13 +49,26 @@ def test_a_mesh_past_the_bound_is_refused_naming_the_finest_that_fits(monkeypatc
     S.check_elements(sec, finest)                               # accepted
 
 
-def test_the_coarsest_size_is_always_accepted():
+def test_a_section_past_the_bound_at_the_coarsest_size_is_refused_naming_the_design():
     sec = S.section_from_spec(HUGE)
     hi = C.SIM_MESH_SIZE_RANGE_MM[1]
-    n = S.check_elements(sec, hi)
-    assert n > C.SIM_MAX_ELEMENTS                  # the channels' 2-element floor
-    with pytest.raises(SpecError, match=rf"allowed {hi:g} mm \(the coarsest size; {n} elements"):
-        S.check_elements(sec, 2.0)
+    n = S.section_elements(sec, hi)
+    assert n > C.SIM_MAX_ELEMENTS                  # the channels' 2-element floor: 30 392
+    for h in (1.0, hi):
+        with pytest.raises(SpecError) as err:
+            S.check_elements(sec, h)
+        assert err.value.param == "--R/--hs" and err.value.value == (1000.0, 100.0)
+        assert f"this one has {n} at the coarsest size, {hi:g} mm" in str(err.value)
+
+
+def test_predict_refuses_it_before_the_fe(monkeypatch):
+    from moldgen.prediction import predict
+    from moldgen.simulate import run
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
+    monkeypatch.setattr(run, "mesh_section", lambda *a, **k: pytest.fail("a mesh was made"))
+    with pytest.raises(SpecError, match=r"^--R/--hs = \(1000\.0, 100\.0\) is invalid"):
+        predict(HUGE)
 
 
 def test_simulate_refuses_before_meshing(monkeypatch):

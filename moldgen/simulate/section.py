@@ -274,30 +274,32 @@ def coarsen(sec: Section, h: float, bound: int = C.SIM_MAX_ELEMENTS) -> tuple[fl
 
 def check_elements(sec: Section, h: float, option: str = "--mesh-size",
                    bound: int = C.SIM_MAX_ELEMENTS) -> int:
-    """The elements of ``sec`` at ``h``; raises SpecError naming ``option`` and the finest
-    size (to 0.01 mm) within ``bound`` when there are more and ``h`` is not the coarsest size
-    allowed. Counting alone: no mesh is made (~1 ms for a template)."""
+    """The elements of ``sec`` at ``h``; past ``bound``, raises SpecError naming ``option`` and
+    the finest size (to 0.01 mm) within it -- or, for a section past it even at the coarsest
+    size allowed (the 2 elements kept across each channel), naming --R/--hs. Counting alone:
+    no mesh is made (~1 ms for a template)."""
     n = section_elements(sec, h)
-    hi = C.SIM_MESH_SIZE_RANGE_MM[1]
-    if n <= bound or h >= hi:
+    if n <= bound:
         return n
+    hi = C.SIM_MESH_SIZE_RANGE_MM[1]
     hh, m, _ = coarsen(sec, h, bound)
-    if m <= bound:
-        a, b = h, hh                  # a: too many elements, b: within the bound
-        while b - a > 0.005:
-            mid = 0.5 * (a + b)
-            if section_elements(sec, mid) <= bound:
-                b = mid
-            else:
-                a = mid
-        x = max(h, math.floor(b * 100.0 + 1e-9) / 100.0)     # the 0.01 mm grid from below
-        while x < hi and section_elements(sec, x) > bound:
-            x = min(hi, round(x + 0.01, 2))
-        allowed = f"at least {x:g} mm for this section"
-    else:
-        allowed = f"{hi:g} mm (the coarsest size; {m} elements there) for this section"
-    raise SpecError(option, h, allowed, f"{n} elements at {h:g} mm, past the section FE's "
-                    f"bound of {bound} (its memory)")
+    if m > bound:
+        raise SpecError("--R/--hs", (sec.R, sec.h_s),
+                        f"a section the section FE can mesh within its bound of {bound} "
+                        f"elements (its memory); this one has {m} at the coarsest size, {hi:g} "
+                        "mm")
+    a, b = h, hh                      # a: too many elements, b: within the bound
+    while b - a > 0.005:
+        mid = 0.5 * (a + b)
+        if section_elements(sec, mid) <= bound:
+            b = mid
+        else:
+            a = mid
+    x = max(h, math.floor(b * 100.0 + 1e-9) / 100.0)         # the 0.01 mm grid from below
+    while x < hi and section_elements(sec, x) > bound:
+        x = min(hi, round(x + 0.01, 2))
+    raise SpecError(option, h, f"at least {x:g} mm for this section", f"{n} elements at {h:g} "
+                    f"mm, past the section FE's bound of {bound} (its memory)")
 
 
 def mesh_section(sec: Section, h: float = C.SIM_DEFAULT_H_MM) -> SectionMesh:

@@ -50,10 +50,8 @@ def _coarsened_note(h: float, used: float, n0: int | None) -> list[str]:
     if n0 is None:
         return []
     return [f"mesh coarsened from {h:g} to {used:.3g} mm: at {h:g} mm the section has {n0} "
-            f"elements, past the verdict's bound of {VERDICT_MAX_ELEMENTS} (its memory; the "
-            "coarsest mesh keeps 2 elements across each channel, so a very large section may "
-            "stay past it); phi and the envelope are less accurate than the 1.5 mm ladder's "
-            "figures"]
+            f"elements, past the verdict's bound of {VERDICT_MAX_ELEMENTS} (its memory); phi "
+            "and the envelope are less accurate than the 1.5 mm ladder's figures"]
 
 
 @dataclass(frozen=True)
