@@ -50,9 +50,10 @@ HEAVY_SCHEMA = _schema(None if F.SLOW else ["fuzzing"])
 EXCLUDED = [schemathesis.checks.positive_data_acceptance]
 #: Operations that build meshes or start a section FE: seconds per valid case.
 HEAVY = "^(build|mesh|picture|simulate_start)$"
-#: predict runs the as-built section FE too (~1 s a valid case, up to serve's 10 s bound): in
-#: the default run the random phase only, a few cases; every phase and 1000 in slow.
-PREDICT = "^predict$"
+#: predict runs the as-built section FE too (~1 s a valid case, up to serve's 10 s bound), and
+#: headline its 4 mL leg (~0.2 s): in the default run the random phase only, a few cases; every
+#: phase and 1000 in slow.
+PREDICT = "^(predict|headline)$"
 PREDICT_SCHEMA = _schema(None if F.SLOW else ["fuzzing"])
 
 

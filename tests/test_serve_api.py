@@ -124,6 +124,41 @@ def test_predict_is_the_cli_json_object(client, args, body):
     assert r.json()["phi_deg"] == r.json()["as_built"]["points"][0]["phi_deg"]
 
 
+def test_headline_is_the_predictions_4ml_point_then_answered_from_it(client):
+    """POST /api/headline: the as-built 4 mL point alone, the same numbers as the whole
+    prediction's (bitwise: moldgen.simulate.verdict.reference_point runs the verdict's own first
+    leg); once the prediction is held, from it."""
+    body = {"template": "gripper", "theta": 2.5}            # a design no other test asks for
+    h = client.post("/api/headline", json=body)
+    assert h.status_code == 200
+    h = h.json()
+    assert "working point" in h["pending"] and "stability" in h["pending"]
+    p = client.post("/api/predict", json=body).json()
+    for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml", "condition"):
+        assert h[k] == p[k], k
+    again = client.post("/api/headline", json=body).json()
+    assert again == {**{k: p[k] for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml",
+                                          "condition")}, "pending": None}
+
+
+def test_headline_refuses_bad_input_as_predict_does(client):
+    for body in ({"theta": 50}, {"h_c": 9}, {"bogus": 1}, {"R": 1000.0, "h_s": 100.0}):
+        a, b = client.post("/api/headline", json=body), client.post("/api/predict", json=body)
+        assert a.status_code == b.status_code == 422, body
+        assert a.json() == b.json()
+
+
+def test_the_workers_preload_imports():
+    """The forkserver swallows an ImportError in its preload list: a stale name would quietly
+    cost every served FE its imports again."""
+    import importlib
+
+    from moldgen.serve.jobs import PRELOAD
+
+    for name in PRELOAD:
+        importlib.import_module(name)
+
+
 @pytest.mark.parametrize("cli_args,body,param", [
     (["--theta", "50"], {"theta": 50}, "--theta"),
     (["--rin", "1"], {"rin": 1}, "--rin"),

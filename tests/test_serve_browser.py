@@ -117,6 +117,11 @@ def test_page_moves_theta_shows_cli_phi_and_downloads_the_cli_build(tmp_path):
             expect(page.locator("#phi")).to_have_text(phi_rin, timeout=30_000)
             page.locator("#s-theta").fill("-1.5")  # the slider (an <input type=range>)
             expect(page.locator("#phi")).to_have_text(phi_both, timeout=30_000)
+            # the whole prediction for this design is shown (the 4 mL headline, POST
+            # /api/headline, may have come first: the same number), and #phi is the CLI's
+            expect(page.locator("body")).to_have_attribute(
+                "data-predicted", re.compile(r"(^|&)theta=-1\.5(&|$)"), timeout=30_000)
+            expect(page.locator("#phi")).to_have_text(phi_both)
             assert page.locator("#f-theta").input_value() == "-1.5"
 
             query = dict(p.split("=") for p in urlparse(page.url).query.split("&"))
@@ -156,3 +161,51 @@ def test_page_moves_theta_shows_cli_phi_and_downloads_the_cli_build(tmp_path):
     for name in manifest:
         assert hashlib.sha256(got[name]).hexdigest() == manifest[name], name
         assert got[name] == cli_files[name]
+
+
+def test_the_4ml_headline_shows_while_the_prediction_runs(tmp_path):
+    """The slider's design gets its as-built 4 mL phi from POST /api/headline while its whole
+    prediction is held back (Playwright holds the request: the order is forced, not raced);
+    released, the prediction shows the same #phi and the working point."""
+    exe = _chromium()
+    sync_playwright, expect = _playwright()
+    from serve_server import running_server
+
+    phi = _cli_phi("--theta", "-0.7")
+    held = []
+
+    def hold(route):
+        if '"theta":-0.7' in (route.request.post_data or ""):
+            held.append(route)
+        else:
+            route.continue_()
+    with running_server(tmp_path / "server-tmp") as (base, _), sync_playwright() as pw:
+        try:
+            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+        except Exception as exc:  # a chromium Playwright cannot drive
+            _skip(f"playwright cannot launch {exe}: {exc}")
+        try:
+            page = browser.new_page()
+            errors: list[str] = []
+            page.on("pageerror", lambda exc: errors.append(str(exc)))
+            page.route("**/api/predict", hold)
+            page.goto(base + "/")
+            expect(page.locator("body")).to_have_attribute("data-predicted", re.compile("."),
+                                                           timeout=30_000)
+            page.locator("#s-theta").fill("-0.7")
+            this = re.compile(r"(^|&)theta=-0\.7(&|$)")
+            expect(page.locator("body")).to_have_attribute("data-headline", this, timeout=30_000)
+            expect(page.locator("#phi")).to_have_text(phi)
+            expect(page.locator("#model-note")).to_contain_text("at 4 mL")
+            expect(page.locator("#model-note")).to_contain_text("computing")
+            assert not this.search(page.locator("body").get_attribute("data-predicted"))
+            assert len(held) == 1
+            held.pop().continue_()
+            expect(page.locator("body")).to_have_attribute("data-predicted", this,
+                                                           timeout=30_000)
+            expect(page.locator("#phi")).to_have_text(phi)
+            expect(page.locator("#model-note")).to_contain_text("working")
+            expect(page.locator("#model-note")).not_to_contain_text("computing")
+            assert errors == []
+        finally:
+            browser.close()

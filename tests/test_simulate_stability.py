@@ -295,6 +295,22 @@ def test_verdict_reports_stability_and_ends_at_the_bifurcation(name, kw, monkeyp
                for c in st["harmonics"].values())
 
 
+@pytest.mark.parametrize("name, kw", DESIGNS + [("swimmer", {"sheet_petals": 0}),
+                                               ("gripper", {"strain_limiter": "none"})])
+def test_the_4ml_point_alone_is_the_verdicts(name, kw, monkeypatch):
+    """reference_point (serve's headline, the casting sheet's h_f step) runs the verdict's
+    first leg alone: the same 4 mL point, bitwise -- also where the run bifurcates at 4 mL
+    (the whole sheet) or domes the other way (no sheet)."""
+    import dataclasses
+
+    from moldgen.simulate.verdict import as_built, reference_point
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
+    spec = _spec(name, {} if name else kw)
+    spec = dataclasses.replace(spec, **kw) if name else spec
+    assert reference_point(spec) == as_built(spec).reference
+
+
 def test_critical_pressure_brackets_an_independent_pressure_run():
     """The scan's critical point of the first harmonic (found along the verdict's volume +
     pressure run) against pressure-controlled equilibria solved from scratch at 0.9 and 1.1

@@ -134,6 +134,11 @@ class _LRU:
         self._d: collections.OrderedDict = collections.OrderedDict()
         self._lock = threading.Lock()
 
+    def peek(self, key, default=None):
+        """The value of ``key`` if it is held (not made, its place unchanged)."""
+        with self._lock:
+            return self._d.get(key, default)
+
     def get(self, key, make: Callable[[], Any]):
         with self._lock:
             if key in self._d:
@@ -163,6 +168,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
     meshes = _LRU(MESH_CACHE)
     pictures = _LRU(MESH_CACHE)
     predictions = _LRU(PREDICT_CACHE)
+    headlines = _LRU(PREDICT_CACHE)
     bounded = Bounded(FE_CONCURRENCY)
     version = moldgen.__version__
 
@@ -177,6 +183,21 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         spec, _ = inputs.spec_from_request(await _json_body(request))
         return JSONResponse(await run_in_threadpool(predictions.get, spec.digest(version),
                                                     lambda: _predict(spec)))
+
+    async def headline(request: Request) -> JSONResponse:
+        """The as-built 4 mL point alone (moldgen.serve.jobs.headline_json), shown while the
+        whole prediction runs; from the prediction itself once that is held."""
+        spec, _ = inputs.spec_from_request(await _json_body(request))
+        key = spec.digest(version)
+        whole = predictions.peek(key)
+        if whole is not None:
+            return JSONResponse({**{k: whole[k] for k in ("phi_deg", "dome_height_mm",
+                                                           "cavity_volume_ml", "condition")},
+                                 "pending": None})
+        return JSONResponse(await run_in_threadpool(
+            headlines.get, key,
+            lambda: bounded.run("the as-built 4 mL point of this design",
+                                "moldgen.serve.jobs:headline_json", (spec,), fe_deadline_s)))
 
     def _predict(spec) -> dict:
         """``moldgen predict --json``'s object, its as-built FE bounded (FE_DEADLINE_S)."""
@@ -311,6 +332,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         Route("/api/schema", schema),
         Route("/openapi.json", openapi.endpoint),
         Route("/api/predict", predict, methods=["POST"]),
+        Route("/api/headline", headline, methods=["POST"]),
         Route("/api/build", build, methods=["POST"]),
         Route("/api/parts", parts),
         Route("/api/mesh/{part}", mesh),

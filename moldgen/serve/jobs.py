@@ -43,9 +43,16 @@ FE_CONCURRENCY = 2
 #: The longest a background run (``POST /api/simulate``) may take, s: a fine sweep takes a
 #: minute; past this the run is stopped and reports the limit as its error.
 SIMULATE_DEADLINE_S = 600.0
-#: What the served-request workers' forkserver imports once (each worker is forked ready).
+#: What the served-request workers' forkserver imports once (each worker is forked ready):
+#: with the modules the FE and the CSG import only when they run (scikit-fem, scipy.sparse,
+#: qdldl, manifold3d: ~0.6 s of imports in every worker when they were left out --
+#: benchmarks/serve_headline.py).
 PRELOAD = ["moldgen.simulate.run", "moldgen.serve.jobs", "moldgen.prediction",
-           "moldgen.fabrication.preview", "moldgen.build"]
+           "moldgen.fabrication.preview", "moldgen.build",
+           "moldgen.simulate.fe", "moldgen.simulate.verdict", "moldgen.simulate.cache",
+           "moldgen.simulate.stability", "moldgen.simulate.bifurcation",
+           "moldgen.simulate.linsolve", "qdldl", "moldgen.geometry.layout", "moldgen.model.api",
+           "moldgen.geometry.moulds", "moldgen.files.export", "manifold3d"]
 
 
 class Busy(MoldgenError):
@@ -80,6 +87,22 @@ def predict_json(spec) -> dict:
     from moldgen.prediction import predict
 
     return predict(spec).to_json()
+
+
+def headline_json(spec) -> dict:
+    """serve's headline while the whole prediction runs: the as-built 4 mL point alone
+    (:func:`moldgen.simulate.verdict.reference_point`: ``predict --json``'s ``phi_deg``,
+    ``dome_height_mm``, ``cavity_volume_ml`` and ``condition``, the same numbers), saying what
+    is still to come."""
+    from moldgen.simulate.verdict import reference_point
+
+    p = reference_point(spec)
+    return {"phi_deg": p.phi_deg, "dome_height_mm": p.dome_height_mm,
+            "cavity_volume_ml": p.cavity_volume_ml,
+            "condition": {"label": p.label, "input_volume_ml": p.input_volume_ml,
+                          "pressure_kpa": p.pressure_kpa},
+            "pending": "the working point, the stability check (dome or fold), the plate "
+                       "model and the warnings: POST /api/predict"}
 
 
 def preview_svgs(spec) -> list[bytes]:

@@ -160,15 +160,24 @@ def _working_material(material):
                                                            WORKING_SURFACE_STRETCH))
 
 
-def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
-    """phi at the 4 mL reference point alone (volume control only), deg: the verdict's mesh
-    and material, for sensitivities (the casting sheet's h_f step)."""
+def reference_point(spec, *, material=None, h: float = VERDICT_MESH_MM) -> VerdictPoint:
+    """The verdict's 4 mL point alone: the same mesh, material and volume-controlled
+    continuation as :func:`as_built`'s first leg, so the same numbers (bitwise: the leg is
+    deterministic and runs before any stability test), without the pressure leg and the
+    harmonic tests -- ~0.12 s for the swimmer against ~1.2 s. It says nothing of the working
+    point or of whether the 4 mL state is stable (the verdict does): serve's headline while the
+    whole prediction runs, and the casting sheet's h_f sensitivity. A 4 mL the run does not
+    reach gives the state where it stopped."""
     from moldgen.simulate.cache import simulate
 
     run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
-                   h=verdict_mesh(spec, h)[0], stability=False)   # phi alone: no harmonic scan
-    step = run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
-    return float(step.phi_deg)
+                   h=verdict_mesh(spec, h)[0], stability=False)   # no harmonic scan
+    return _point("4 mL", run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1])
+
+
+def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:
+    """phi at the 4 mL reference point alone (:func:`reference_point`), deg."""
+    return float(reference_point(spec, material=material, h=h).phi_deg)
 
 
 def as_built(spec, *, material=None, working_pressure_kpa: float | None = None,

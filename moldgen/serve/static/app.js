@@ -205,12 +205,38 @@ function showError(err) {
   if (f) $(`row-${f.name}`).classList.add("bad");
 }
 
+// The headline first: the as-built 4 mL point alone (POST /api/headline, ~0.1 s of FE) while
+// the whole prediction (the working point, the stability check, the plate block, the warnings)
+// runs; both carry the same phi, so #phi does not change when the prediction arrives.
+let predictedSeq = 0;
+
+async function headline(n, req, q) {
+  try {
+    const h = await (await api("/api/headline", req)).json();
+    if (n !== seq.predict || predictedSeq === n) return;  // newer, or the prediction is here
+    showError(null);
+    $("phi").textContent = fmt(h.phi_deg);
+    $("dome").textContent = fmt(h.dome_height_mm);
+    $("cavity").textContent = fmt(h.cavity_volume_ml);
+    const c = h.condition || {};
+    $("model-note").textContent = `as built (section FE) at ${c.label}, ${fmt(c.pressure_kpa)} kPa; `
+      + "working point and stability check: computing…";
+    $("plate-note").textContent = "";
+    $("warnings").replaceChildren();
+    document.body.dataset.headline = q;
+  } catch (_) { /* the whole prediction's answer reports it */ }
+}
+
 async function predict() {
   const n = ++seq.predict;
+  const req = { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body()) };
+  const q = query();  // the design asked for (the state may move on before the answers)
+  headline(n, req, q);
   try {
-    const r = await api("/api/predict", { method: "POST", headers: JSON_HEADERS, body: JSON.stringify(body()) });
+    const r = await api("/api/predict", req);
     const p = await r.json();
     if (n !== seq.predict) return;  // a newer request is under way
+    predictedSeq = n;
     showError(null);
     $("phi").textContent = fmt(p.phi_deg);
     $("dome").textContent = fmt(p.dome_height_mm);
@@ -237,9 +263,10 @@ async function predict() {
       li.textContent = w;
       return li;
     }));
-    document.body.dataset.predicted = query();
+    document.body.dataset.predicted = q;
   } catch (err) {
     if (n !== seq.predict) return;
+    predictedSeq = n;
     showError(err);
     for (const id of ["phi", "dome", "cavity"]) $(id).textContent = "–";
   }
