@@ -28,7 +28,10 @@ WORKING_SURFACE_STRETCH = C.SIM_MAX_SURFACE_STRETCH
 #: The verdict's mesh, mm: the section FE's ladder (docs/benchmarks.md, "Section FE ... mesh
 #: ladder", swimmer, the whole-curve material) puts h = 1.5 mm within 0.75 % of the finest
 #: mesh on phi at 4 mL, 0.08 % on the channel volume and 4.4 % on the limit pressure, at
-#: 0.4-0.7x the time of the default 1.0 mm.
+#: 0.4-0.7x the time of the default 1.0 mm -- with the whole sheet. With the default petal
+#: sheet phi at 4 mL converges more slowly, from below: at 1.5 mm -5.3 % (swimmer), -2.4 %
+#: (gripper), -0.4 % (adhesion) against 0.3 mm; 1.0 mm halves that at ~2x the time
+#: (benchmarks/verdict_mesh.py, docs/benchmarks.md "Fourth session").
 VERDICT_MESH_MM = 1.5
 #: The verdict's mesh is coarsened until the section has at most this many elements: the
 #: section FE's own bound (``SIM_MAX_ELEMENTS``, its memory; a finer mesh is refused).
