@@ -124,21 +124,26 @@ def test_predict_is_the_cli_json_object(client, args, body):
     assert r.json()["phi_deg"] == r.json()["as_built"]["points"][0]["phi_deg"]
 
 
-def test_headline_is_the_predictions_4ml_point_then_answered_from_it(client):
-    """POST /api/headline: the as-built 4 mL point alone, the same numbers as the whole
-    prediction's (bitwise: moldgen.simulate.verdict.reference_point runs the verdict's own first
-    leg); once the prediction is held, from it."""
-    body = {"template": "gripper", "theta": 2.5}            # a design no other test asks for
+@pytest.mark.parametrize("body", [
+    {"template": "gripper", "theta": 2.5},                   # a design no other test asks for
+    {"template": "gripper", "sheet_petals": 0},              # folds before 4 mL: no headline
+])
+def test_headline_is_the_predictions_4ml_point_then_answered_from_it(client, body):
+    """POST /api/headline: the as-built 4 mL point alone and whether it is a dome, the same as
+    the whole prediction's (bitwise: moldgen.simulate.verdict.reference_dome runs the verdict's
+    own first leg and its stability scan); once the prediction is held, from it."""
+    from moldgen.serve.app import HEADLINE_KEYS
+
     h = client.post("/api/headline", json=body)
     assert h.status_code == 200
     h = h.json()
-    assert "working point" in h["pending"] and "stability" in h["pending"]
+    assert "working point" in h["pending"]
     p = client.post("/api/predict", json=body).json()
-    for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml", "condition"):
+    for k in HEADLINE_KEYS:
         assert h[k] == p[k], k
+    assert (h["phi_deg"] is None) == (h["fold"] is not None)
     again = client.post("/api/headline", json=body).json()
-    assert again == {**{k: p[k] for k in ("phi_deg", "dome_height_mm", "cavity_volume_ml",
-                                          "condition")}, "pending": None}
+    assert again == {**{k: p[k] for k in HEADLINE_KEYS}, "pending": None}
 
 
 def test_headline_refuses_bad_input_as_predict_does(client):

@@ -298,17 +298,22 @@ def test_verdict_reports_stability_and_ends_at_the_bifurcation(name, kw, monkeyp
 @pytest.mark.parametrize("name, kw", DESIGNS + [("swimmer", {"sheet_petals": 0}),
                                                ("gripper", {"strain_limiter": "none"})])
 def test_the_4ml_point_alone_is_the_verdicts(name, kw, monkeypatch):
-    """reference_point (serve's headline, the casting sheet's h_f step) runs the verdict's
-    first leg alone: the same 4 mL point, bitwise -- also where the run bifurcates at 4 mL
-    (the whole sheet) or domes the other way (no sheet)."""
+    """reference_point (the casting sheet's h_f step) and reference_dome (serve's headline, the
+    profile picture) run the verdict's first leg alone: the same 4 mL point, bitwise, and the
+    same fold before it -- also where the run bifurcates before 4 mL (the whole sheet) or
+    domes the other way (no sheet)."""
     import dataclasses
 
-    from moldgen.simulate.verdict import as_built, reference_point
+    from moldgen.simulate.verdict import _point, as_built, reference_dome, reference_point
 
     monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
     spec = _spec(name, {} if name else kw)
     spec = dataclasses.replace(spec, **kw) if name else spec
-    assert reference_point(spec) == as_built(spec).reference
+    v = as_built(spec)
+    assert reference_point(spec) == v.reference
+    step, fold = reference_dome(spec)            # with the stability scan of the leg
+    assert _point("4 mL", step) == v.reference
+    assert fold == (None if v.reference_is_dome else v.bifurcation)
 
 
 def test_critical_pressure_brackets_an_independent_pressure_run():

@@ -309,10 +309,10 @@ def line_plot_svg(series: Mapping[str, Sequence[tuple[float, float]]], xlabel: s
 
 def preview_files(spec, layout: Any = None, prediction: Any = None) -> dict[str, bytes]:
     """``{LAYOUT_SVG: bytes, PROFILE_SVG: bytes}``: the two pictures of one design, from the
-    build's channel layout and prediction (each computed from ``spec`` when omitted)."""
+    build's channel layout and prediction (each computed from ``spec`` when omitted: the
+    profile then from :func:`reference_picture`, the same picture at a tenth of the cost)."""
     if prediction is None:   # the design's one prediction: the moulds as built
-        from moldgen.prediction import predict
-        prediction = predict(spec).picture_input()
+        prediction = reference_picture(spec)
     r, u = _profile_arrays(prediction)
     phi = _get(prediction, "phi_deg")
     if phi is None and not _get(prediction, "tiers"):
@@ -322,6 +322,23 @@ def preview_files(spec, layout: Any = None, prediction: Any = None) -> dict[str,
         label = f"{label}, {_get(prediction, 'label')}"
     return {LAYOUT_SVG: layout_svg(spec, _layout_paths(spec, layout)).encode("utf-8"),
             PROFILE_SVG: profile_svg(r, u, spec.R, spec.R_in, label).encode("utf-8")}
+
+
+def reference_picture(spec) -> dict[str, Any]:
+    """What the profile picture draws of ``spec`` (``DesignPrediction.picture_input``): the
+    dome profile at the headline's 4 mL point, which the verdict's 4 mL leg and its stability
+    scan alone give bitwise (``verdict.reference_dome``; the working point is not drawn) --
+    else, where that state is no dome or has no profile, from the whole prediction."""
+    from moldgen.simulate.verdict import reference_dome
+
+    step, fold = reference_dome(spec)
+    if fold is None and step.bottom_profile:
+        r, u = step.bottom_profile
+        return {"r_mm": list(r), "u_z_mm": list(u), "phi_deg": step.phi_deg,
+                "label": "as built"}
+    from moldgen.prediction import predict
+
+    return predict(spec).picture_input()
 
 
 def write_previews(spec, out_dir: str | os.PathLike, prediction: Any = None

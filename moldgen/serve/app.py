@@ -126,6 +126,10 @@ async def _json_body(request: Request) -> Any:
         raise MoldgenError(f"request body is not JSON: {exc}") from None
 
 
+#: The prediction's keys the headline (POST /api/headline) answers with.
+HEADLINE_KEYS = ("phi_deg", "dome_height_mm", "cavity_volume_ml", "condition", "fold")
+
+
 class _LRU:
     """A small thread-safe cache: key -> value, the least recently used dropped."""
 
@@ -191,9 +195,7 @@ def create_app(*, allowed_hosts: tuple[str, ...] | None = LOOPBACK_HOSTS,
         key = spec.digest(version)
         whole = predictions.peek(key)
         if whole is not None:
-            return JSONResponse({**{k: whole[k] for k in ("phi_deg", "dome_height_mm",
-                                                           "cavity_volume_ml", "condition")},
-                                 "pending": None})
+            return JSONResponse({**{k: whole[k] for k in HEADLINE_KEYS}, "pending": None})
         return JSONResponse(await run_in_threadpool(
             headlines.get, key,
             lambda: bounded.run("the as-built 4 mL point of this design",

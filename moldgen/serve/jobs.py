@@ -91,18 +91,20 @@ def predict_json(spec) -> dict:
 
 def headline_json(spec) -> dict:
     """serve's headline while the whole prediction runs: the as-built 4 mL point alone
-    (:func:`moldgen.simulate.verdict.reference_point`: ``predict --json``'s ``phi_deg``,
-    ``dome_height_mm``, ``cavity_volume_ml`` and ``condition``, the same numbers), saying what
-    is still to come."""
-    from moldgen.simulate.verdict import reference_point
+    (:func:`moldgen.simulate.verdict.reference_dome`: ``predict --json``'s ``phi_deg``,
+    ``dome_height_mm``, ``cavity_volume_ml``, ``condition`` and ``fold``, the same numbers --
+    none where the dome is left before 4 mL, as there), saying what is still to come."""
+    from moldgen.simulate.verdict import reference_dome
 
-    p = reference_point(spec)
-    return {"phi_deg": p.phi_deg, "dome_height_mm": p.dome_height_mm,
-            "cavity_volume_ml": p.cavity_volume_ml,
-            "condition": {"label": p.label, "input_volume_ml": p.input_volume_ml,
-                          "pressure_kpa": p.pressure_kpa},
-            "pending": "the working point, the stability check (dome or fold), the plate "
-                       "model and the warnings: POST /api/predict"}
+    step, fold = reference_dome(spec)
+    dome = fold is None
+    return {"phi_deg": step.phi_deg if dome else None,
+            "dome_height_mm": step.dome_height_mm if dome else None,
+            "cavity_volume_ml": step.cavity_volume_ml if dome else None,
+            "condition": {"label": "4 mL", "input_volume_ml": step.input_volume_ml,
+                          "pressure_kpa": step.pressure_kpa},
+            "fold": fold,
+            "pending": "the working point, the plate model and the warnings: POST /api/predict"}
 
 
 def preview_svgs(spec) -> list[bytes]:

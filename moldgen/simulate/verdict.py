@@ -163,19 +163,46 @@ def _working_material(material):
                                                            WORKING_SURFACE_STRETCH))
 
 
-def reference_point(spec, *, material=None, h: float = VERDICT_MESH_MM) -> VerdictPoint:
-    """The verdict's 4 mL point alone: the same mesh, material and volume-controlled
-    continuation as :func:`as_built`'s first leg, so the same numbers (bitwise: the leg is
-    deterministic and runs before any stability test), without the pressure leg and the
-    harmonic tests -- ~0.12 s for the swimmer against ~1.2 s. It says nothing of the working
-    point or of whether the 4 mL state is stable (the verdict does): serve's headline while the
-    whole prediction runs, and the casting sheet's h_f sensitivity. A 4 mL the run does not
-    reach gives the state where it stopped."""
+def reference_run(spec, *, material=None, h: float = VERDICT_MESH_MM, stability: bool = False):
+    """The verdict's 4 mL leg alone (a :class:`moldgen.simulate.state.Simulation`): the same
+    mesh, material and volume-controlled continuation as :func:`as_built`'s first leg, so the
+    same 4 mL state (bitwise: the leg is deterministic and runs before any stability test),
+    without the pressure leg -- ~0.11 s for the swimmer against ~1 s for the verdict.
+    ``stability``: with the harmonic scan of its states (the 4 mL state's n = 1-4 tests, and
+    the bisection to the first critical point if it is unstable: then the verdict's own, which
+    stops there too)."""
     from moldgen.simulate.cache import simulate
 
-    run = simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
-                   h=verdict_mesh(spec, h)[0], stability=False)   # no harmonic scan
-    return _point("4 mL", run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1])
+    return simulate(spec, volumes=[REFERENCE_VOLUME_ML], material=_working_material(material)[1],
+                    h=verdict_mesh(spec, h)[0], stability=stability)
+
+
+def _reference_state(run):
+    """The run's 4 mL state, or where it stopped short of it."""
+    return run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
+
+
+def reference_step(spec, *, material=None, h: float = VERDICT_MESH_MM):
+    """The 4 mL state (with its dome profile) of :func:`reference_run`, unchecked: it says
+    nothing of whether that state is stable (the casting sheet's h_f sensitivity)."""
+    return _reference_state(reference_run(spec, material=material, h=h))
+
+
+def reference_point(spec, *, material=None, h: float = VERDICT_MESH_MM) -> VerdictPoint:
+    """:func:`reference_step` as a verdict point (unchecked)."""
+    return _point("4 mL", reference_step(spec, material=material, h=h))
+
+
+def reference_dome(spec, *, material=None, h: float = VERDICT_MESH_MM):
+    """(the 4 mL state, the fold): :func:`reference_run` with its stability scan. The fold is
+    the first critical point before 4 mL (``AsBuilt.bifurcation`` where
+    ``reference_is_dome`` is False: the headline is then no dome), else None: the state is a
+    stable dome, the prediction's headline (serve's, before the whole prediction arrives)."""
+    run = reference_run(spec, material=material, h=h, stability=True)
+    first = (run.stability or {}).get("first")
+    fold = (first if first is not None and first["input_volume_ml"] < REFERENCE_VOLUME_ML
+            else None)
+    return _reference_state(run), fold
 
 
 def reference_phi(spec, *, material=None, h: float = VERDICT_MESH_MM) -> float:

@@ -205,9 +205,10 @@ function showError(err) {
   if (f) $(`row-${f.name}`).classList.add("bad");
 }
 
-// The headline first: the as-built 4 mL point alone (POST /api/headline, ~0.1 s of FE) while
-// the whole prediction (the working point, the stability check, the plate block, the warnings)
-// runs; both carry the same phi, so #phi does not change when the prediction arrives.
+// The headline first: the as-built 4 mL point alone and its stability (POST /api/headline, ~0.1-
+// 0.3 s of FE) while the whole prediction (the working point, the plate block, the warnings)
+// runs; both carry the same phi (none where the dome is left before 4 mL), so #phi does not
+// change when the prediction arrives.
 let predictedSeq = 0;
 
 async function headline(n, req, q) {
@@ -219,8 +220,11 @@ async function headline(n, req, q) {
     $("dome").textContent = fmt(h.dome_height_mm);
     $("cavity").textContent = fmt(h.cavity_volume_ml);
     const c = h.condition || {};
-    $("model-note").textContent = `as built (section FE) at ${c.label}, ${fmt(c.pressure_kpa)} kPa; `
-      + "working point and stability check: computing…";
+    const f = h.fold;
+    $("model-note").textContent = (f
+      ? `as built (section FE): no dome at ${c.label} -- the dome is left for the n = ${f.n} mode at ${fmt(f.pressure_kpa)} kPa, ${fmt(f.input_volume_ml)} mL; `
+      : `as built (section FE) at ${c.label}, ${fmt(c.pressure_kpa)} kPa (a stable dome); `)
+      + "working point: computing…";
     $("plate-note").textContent = "";
     $("warnings").replaceChildren();
     document.body.dataset.headline = q;
