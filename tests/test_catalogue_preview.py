@@ -76,6 +76,19 @@ def test_write_previews(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [pv.LAYOUT_SVG, pv.PROFILE_SVG]
 
 
+@pytest.mark.parametrize("kw", [{"theta": -1.5, "rin": 0.5},                 # a dome at 4 mL
+                                {"rin": 0.5, "sheet_petals": 0}])             # folds before it
+def test_the_pictures_from_the_4ml_leg_are_the_predictions(kw, monkeypatch):
+    """preview_files without a prediction draws from the verdict's 4 mL leg and its scan
+    (reference_picture): the same bytes as from the whole prediction (none where it folds)."""
+    from moldgen.prediction import predict
+
+    monkeypatch.setenv("MOLDGEN_CACHE_DIR", "off")
+    spec = DesignSpec(**kw)
+    assert pv.preview_files(spec) == pv.preview_files(spec,
+                                                      prediction=predict(spec).picture_input())
+
+
 def test_index_html_escapes_and_marks_failed_rows():
     rows = [
         {"id": "abc", "name": "n1", "status": "built", "spec": {"theta": 0.0, "rin": 0.0},
