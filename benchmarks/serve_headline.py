@@ -44,14 +44,14 @@ def main() -> None:
         os.environ["MOLDGEN_CACHE_DIR"] = "off"
     from playwright.sync_api import sync_playwright
     from serve_server import running_server
-    from test_serve_browser import CHROMIUM_ARGS, _chromium
+    from test_serve_browser import _chromium, _launch
 
     print(machine())
     thetas = [round(-1.45 + 0.35 * k, 2) for k in range(args.moves)]
     rows = []
     with tempfile.TemporaryDirectory() as tmp, running_server(Path(tmp) / "srv") as (base, _), \
             sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=_chromium(), args=CHROMIUM_ARGS)
+        browser = _launch(pw, _chromium())
         page = browser.new_page()
         page.goto(base + "/?preset=swimmer")
         page.wait_for_selector("body[data-ready='1']", timeout=60_000)

@@ -58,6 +58,13 @@ def _playwright():
     return sync_playwright, expect
 
 
+def _launch(pw, exe: str):
+    try:
+        return pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
+    except Exception as exc:  # a chromium Playwright cannot drive
+        _skip(f"playwright cannot launch {exe}: {exc}")
+
+
 def _cli(*args) -> subprocess.CompletedProcess:
     res = subprocess.run([sys.executable, "-m", "moldgen.cli", *args], capture_output=True,
                          text=True, timeout=300, cwd=ROOT)
@@ -92,10 +99,7 @@ def test_page_moves_theta_shows_cli_phi_and_downloads_the_cli_build(tmp_path):
 
     outside: list[str] = []
     with running_server(tmp_path / "server-tmp") as (base, _), sync_playwright() as pw:
-        try:
-            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
-        except Exception as exc:  # a chromium Playwright cannot drive
-            _skip(f"playwright cannot launch {exe}: {exc}")
+        browser = _launch(pw, exe)
         try:
             context = browser.new_context(accept_downloads=True,
                                           viewport={"width": 1400, "height": 1000})
@@ -180,10 +184,7 @@ def test_the_4ml_headline_shows_while_the_prediction_runs(tmp_path):
         else:
             route.continue_()
     with running_server(tmp_path / "server-tmp") as (base, _), sync_playwright() as pw:
-        try:
-            browser = pw.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
-        except Exception as exc:  # a chromium Playwright cannot drive
-            _skip(f"playwright cannot launch {exe}: {exc}")
+        browser = _launch(pw, exe)
         try:
             page = browser.new_page()
             errors: list[str] = []
