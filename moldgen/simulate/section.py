@@ -258,8 +258,6 @@ def section_elements(sec: Section, h: float = C.SIM_DEFAULT_H_MM) -> int:
     return 2 * ((len(r) - 1) * sum(counts) - holes)
 
 
-
-
 def coarsen(sec: Section, h: float, bound: int = C.SIM_MAX_ELEMENTS) -> tuple[float, int, int]:
     """(h', its elements, the elements at ``h``): h' >= h, coarsened (by the square root of
     the excess, at least 5 % at a time) until the section has at most ``bound`` elements or h'
@@ -272,9 +270,8 @@ def coarsen(sec: Section, h: float, bound: int = C.SIM_MAX_ELEMENTS) -> tuple[fl
     return hh, n, n0
 
 
-def check_elements(sec: Section, h: float, option: str = "--mesh-size",
-                   bound: int = C.SIM_MAX_ELEMENTS) -> int:
-    """The elements of ``sec`` at ``h``; past ``bound``, raises SpecError naming ``option`` and
+def check_elements(sec: Section, h: float, bound: int = C.SIM_MAX_ELEMENTS) -> int:
+    """The elements of ``sec`` at ``h``; past ``bound``, raises SpecError naming --mesh-size and
     the finest size (to 0.01 mm) within it -- or, for a section past it even at the coarsest
     size allowed (the 2 elements kept across each channel), naming --R/--hs. Counting alone:
     no mesh is made (~1 ms for a template)."""
@@ -298,7 +295,7 @@ def check_elements(sec: Section, h: float, option: str = "--mesh-size",
     x = max(h, math.floor(b * 100.0 + 1e-9) / 100.0)         # the 0.01 mm grid from below
     while x < hi and section_elements(sec, x) > bound:
         x = min(hi, round(x + 0.01, 2))
-    raise SpecError(option, h, f"at least {x:g} mm for this section", f"{n} elements at {h:g} "
+    raise SpecError("--mesh-size", h, f"at least {x:g} mm for this section", f"{n} elements at {h:g} "
                     f"mm, past the section FE's bound of {bound} (its memory)")
 
 

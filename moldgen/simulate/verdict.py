@@ -182,15 +182,10 @@ def _reference_state(run):
     return run.step_at(input_volume_ml=REFERENCE_VOLUME_ML) or run.steps[-1]
 
 
-def reference_step(spec, *, material=None, h: float = VERDICT_MESH_MM):
-    """The 4 mL state (with its dome profile) of :func:`reference_run`, unchecked: it says
-    nothing of whether that state is stable (the casting sheet's h_f sensitivity)."""
-    return _reference_state(reference_run(spec, material=material, h=h))
-
-
 def reference_point(spec, *, material=None, h: float = VERDICT_MESH_MM) -> VerdictPoint:
-    """:func:`reference_step` as a verdict point (unchecked)."""
-    return _point("4 mL", reference_step(spec, material=material, h=h))
+    """The 4 mL point of :func:`reference_run`, unchecked: it says nothing of whether that
+    state is stable (the casting sheet's h_f sensitivity; :func:`reference_dome` does)."""
+    return _point("4 mL", _reference_state(reference_run(spec, material=material, h=h)))
 
 
 def reference_dome(spec, *, material=None, h: float = VERDICT_MESH_MM):
