@@ -103,9 +103,7 @@ class DesignPrediction:
     def condition(self) -> dict[str, Any] | None:
         if self.as_built is None:
             return None
-        h = self.as_built.point(HEADLINE_POINT)
-        return {"label": h.label, "input_volume_ml": h.input_volume_ml,
-                "pressure_kpa": h.pressure_kpa}
+        return self.as_built.point(HEADLINE_POINT).condition()
 
     @property
     def working_limited_by(self) -> str | None:

@@ -94,16 +94,15 @@ def headline_json(spec) -> dict:
     (:func:`moldgen.simulate.verdict.reference_dome`: ``predict --json``'s ``phi_deg``,
     ``dome_height_mm``, ``cavity_volume_ml``, ``condition`` and ``fold``, the same numbers --
     none where the dome is left before 4 mL, as there), saying what is still to come."""
-    from moldgen.simulate.verdict import reference_dome
+    from moldgen.simulate.verdict import _point, reference_dome
 
     step, fold = reference_dome(spec)
+    p = _point("4 mL", step)
     dome = fold is None
-    return {"phi_deg": step.phi_deg if dome else None,
-            "dome_height_mm": step.dome_height_mm if dome else None,
-            "cavity_volume_ml": step.cavity_volume_ml if dome else None,
-            "condition": {"label": "4 mL", "input_volume_ml": step.input_volume_ml,
-                          "pressure_kpa": step.pressure_kpa},
-            "fold": fold,
+    return {"phi_deg": p.phi_deg if dome else None,
+            "dome_height_mm": p.dome_height_mm if dome else None,
+            "cavity_volume_ml": p.cavity_volume_ml if dome else None,
+            "condition": p.condition(), "fold": fold,
             "pending": "the working point, the plate model and the warnings: POST /api/predict"}
 
 

@@ -72,6 +72,11 @@ class VerdictPoint:
                 "dome_height_mm": self.dome_height_mm,
                 "cavity_volume_ml": self.cavity_volume_ml}
 
+    def condition(self) -> dict:
+        """Where the point is: its label, input volume and pressure (a headline's condition)."""
+        return {"label": self.label, "input_volume_ml": self.input_volume_ml,
+                "pressure_kpa": self.pressure_kpa}
+
 
 @dataclass(frozen=True)
 class Envelope:
